@@ -1,0 +1,52 @@
+# Optional physics adapters. Each COSIL_WITH_<X> is AUTO (build when the Debian package is found), ON (fail
+# the configure if it is missing) or OFF. One status line says which adapters are on and why the others are off.
+set(_cosil_adapter_report "")
+
+function(_cosil_adapter name option package hint found_var)
+  set(${found_var} OFF PARENT_SCOPE)
+  if(${option} STREQUAL "OFF")
+    set(_cosil_adapter_report "${_cosil_adapter_report} ${name}=off(${option}=OFF)" PARENT_SCOPE)
+    return()
+  endif()
+  if(${option} STREQUAL "ON")
+    find_package(${package} CONFIG REQUIRED)
+  else()
+    find_package(${package} CONFIG QUIET)
+  endif()
+  if(${package}_FOUND)
+    set(${found_var} ON PARENT_SCOPE)
+    set(_cosil_adapter_report "${_cosil_adapter_report} ${name}=on" PARENT_SCOPE)
+  else()
+    set(_cosil_adapter_report "${_cosil_adapter_report} ${name}=off(${hint} not found)" PARENT_SCOPE)
+  endif()
+endfunction()
+
+# MuJoCo's CMake package needs qhull's package (libqhull-dev) as well.
+_cosil_adapter(mujoco COSIL_WITH_MUJOCO mujoco "libmujoco-dev/libqhull-dev" COSIL_HAVE_MUJOCO)
+_cosil_adapter(box2d COSIL_WITH_BOX2D box2d "libbox2d-dev" COSIL_HAVE_BOX2D)
+# Debian's Bullet ships a CMake config file under the name Bullet.
+_cosil_adapter(bullet COSIL_WITH_BULLET Bullet "libbullet-dev" COSIL_HAVE_BULLET)
+
+string(STRIP "${_cosil_adapter_report}" _cosil_adapter_report)
+message(STATUS "cosil adapters: ${_cosil_adapter_report}")
+
+# The adapter targets: cosil::mujoco, cosil::box2d, cosil::bullet (each = cosil + the engine).
+if(COSIL_HAVE_MUJOCO)
+  add_library(cosil_mujoco INTERFACE)
+  add_library(cosil::mujoco ALIAS cosil_mujoco)
+  target_link_libraries(cosil_mujoco INTERFACE cosil mujoco::mujoco)
+  target_compile_definitions(cosil_mujoco INTERFACE COSIL_HAVE_MUJOCO=1)
+endif()
+if(COSIL_HAVE_BOX2D)
+  add_library(cosil_box2d INTERFACE)
+  add_library(cosil::box2d ALIAS cosil_box2d)
+  target_link_libraries(cosil_box2d INTERFACE cosil box2d::box2d)
+  target_compile_definitions(cosil_box2d INTERFACE COSIL_HAVE_BOX2D=1)
+endif()
+if(COSIL_HAVE_BULLET)
+  add_library(cosil_bullet INTERFACE)
+  add_library(cosil::bullet ALIAS cosil_bullet)
+  target_include_directories(cosil_bullet INTERFACE ${BULLET_INCLUDE_DIRS})
+  target_link_libraries(cosil_bullet INTERFACE cosil ${BULLET_LIBRARIES})
+  target_compile_definitions(cosil_bullet INTERFACE COSIL_HAVE_BULLET=1)
+endif()

@@ -1,0 +1,47 @@
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+# Catch2's main, compiled once.
+add_library(cosil_test_main OBJECT main.cpp)
+target_link_libraries(cosil_test_main PUBLIC cosil Catch2::Catch2 cosil_program_flags)
+
+# cosil_add_test(NAME src...): one executable per test file; every test case becomes one CTest test.
+# Cases tagged [slow] get the CTest label `slow` and are left out of the default run (ctest -LE slow);
+# run them with `ctest -L slow` (preset `slow`).
+function(cosil_add_test name)
+  add_executable(${name} ${ARGN} $<TARGET_OBJECTS:cosil_test_main>)
+  target_link_libraries(${name} PRIVATE cosil Catch2::Catch2 cosil_program_flags)
+  target_compile_definitions(${name} PRIVATE COSIL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  catch_discover_tests(${name} TEST_SPEC "~[slow]" PROPERTIES LABELS fast)
+  set(has_slow OFF)
+  foreach(src ${ARGN})
+    file(STRINGS ${src} slow_lines REGEX "\\[slow\\]")
+    if(slow_lines)
+      set(has_slow ON)
+    endif()
+  endforeach()
+  if(has_slow)
+    catch_discover_tests(${name} TEST_SPEC "[slow]" TEST_PREFIX "slow:" PROPERTIES LABELS slow)
+  endif()
+endfunction()
+
+cosil_add_test(test_core core/test_rng.cpp core/test_concepts.cpp core/test_error.cpp)
+
+# Compile-fail checks: each source must NOT compile, and the compiler's message must name the concept.
+function(cosil_add_compile_fail_test name source regex)
+  add_executable(${name} EXCLUDE_FROM_ALL ${source})
+  target_link_libraries(${name} PRIVATE cosil)
+  add_test(NAME compile_fail:${name}
+           COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target ${name} --config $<CONFIG>)
+  # WILL_FAIL: the build must fail; FAIL_REGULAR_EXPRESSION cannot be used for the positive check, so a
+  # second test greps the same build's output for the concept's name.
+  set_tests_properties(compile_fail:${name} PROPERTIES WILL_FAIL TRUE LABELS fast RESOURCE_LOCK cosil_build_tree)
+  add_test(NAME compile_fail:${name}:names_concept
+           COMMAND ${CMAKE_COMMAND} -DTARGET=${name} -DBINARY_DIR=${CMAKE_BINARY_DIR} -DREGEX=${regex}
+                   -DCONFIG=$<CONFIG> -P ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/expect_error.cmake)
+  set_tests_properties(compile_fail:${name}:names_concept PROPERTIES LABELS fast RESOURCE_LOCK cosil_build_tree)
+endfunction()
+
+# GCC: "required for the satisfaction of 'Env<E>'"; Clang: "does not satisfy 'Env'".
+cosil_add_compile_fail_test(cf_not_an_env compile_fail/not_an_env.cpp "satisfaction of [^ ]*Env<|does not satisfy [^ ]*Env")
+cosil_add_compile_fail_test(cf_not_an_expert compile_fail/not_an_expert.cpp "satisfaction of [^ ]*Expert<|does not satisfy [^ ]*Expert")
