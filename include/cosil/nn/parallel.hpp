@@ -1,0 +1,130 @@
+// cosil/nn/parallel.hpp — a small fork-join thread pool for the engine's products and time loops.
+//
+// Why not OpenMP: it would be a compile flag forced on users, and its runtime allocates; this pool starts its
+// workers once, hands them a task as a function pointer and context (no std::function, no allocation), spins
+// briefly between tasks (the per-step products of a recurrent layer are ~50 µs) and then sleeps.
+//
+// The number of threads is a process setting, like torch.set_num_threads: `cosil::nn::set_num_threads(n)`.
+// With the same number of threads, results are bitwise reproducible (the split of work does not depend on
+// timing).
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "cosil/core/error.hpp"
+
+namespace cosil::nn {
+
+class ThreadPool {
+ public:
+  explicit ThreadPool(int threads = 1) { resize(threads); }
+  ~ThreadPool() { stop_workers(); }
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
+
+  int threads() const { return static_cast<int>(workers_.size()) + 1; }
+
+  void resize(int threads) {
+    require(threads >= 1 && threads <= 256, "threads", threads, "must be in [1, 256]");
+    if (threads == this->threads() && !workers_.empty()) return;
+    stop_workers();
+    stop_ = false;
+    // The ticket a worker starts from is read here, not in the new thread: a run() issued before the thread
+    // gets going must still count as new to it.
+    const std::uint64_t start = ticket_.load(std::memory_order_acquire);
+    for (int i = 1; i < threads; ++i) workers_.emplace_back([this, i, start] { worker_loop(i, start); });
+  }
+
+  /// Runs f(task) for task = 0 … n_tasks-1, task k on thread k (the caller runs task 0); returns when all are
+  /// done. n_tasks must not exceed threads(). Not reentrant: a task must not call run() again.
+  template <class F>
+  void run(int n_tasks, F& f) {
+    if (n_tasks <= 1 || workers_.empty()) {
+      for (int k = 0; k < n_tasks; ++k) f(k);
+      return;
+    }
+    if (n_tasks > threads()) n_tasks = threads();
+    task_ = [](void* ctx, int k) { (*static_cast<F*>(ctx))(k); };
+    context_ = &f;
+    pending_.store(n_tasks - 1, std::memory_order_relaxed);
+    {
+      // The ticket carries the generation and the task count together, so a worker that was not needed in one
+      // generation can never pair the next generation's count with the old generation.
+      std::lock_guard<std::mutex> lock(mutex_);
+      const std::uint64_t next = (ticket_.load(std::memory_order_relaxed) >> 16) + 1;
+      ticket_.store((next << 16) | static_cast<std::uint64_t>(n_tasks), std::memory_order_release);
+    }
+    wake_.notify_all();
+    f(0);
+    while (pending_.load(std::memory_order_acquire) != 0) spin_pause();
+  }
+
+ private:
+  static void spin_pause() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#else
+    std::this_thread::yield();
+#endif
+  }
+
+  void worker_loop(int index, std::uint64_t seen) {
+    for (;;) {
+      // Spin for a while (tasks come in quick succession inside a time loop), then sleep.
+      int spins = 0;
+      while (ticket_.load(std::memory_order_acquire) == seen && !stop_.load(std::memory_order_acquire)) {
+        if (++spins > 20000) {
+          std::unique_lock<std::mutex> lock(mutex_);
+          wake_.wait(lock, [&] {
+            return ticket_.load(std::memory_order_acquire) != seen || stop_.load(std::memory_order_acquire);
+          });
+        } else {
+          spin_pause();
+        }
+      }
+      if (stop_.load(std::memory_order_acquire)) return;
+      seen = ticket_.load(std::memory_order_acquire);
+      if (index < static_cast<int>(seen & 0xffff)) {
+        task_(context_, index);
+        pending_.fetch_sub(1, std::memory_order_acq_rel);
+      }
+    }
+  }
+
+  void stop_workers() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (auto& w : workers_) w.join();
+    workers_.clear();
+  }
+
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::atomic<std::uint64_t> ticket_{0};
+  std::atomic<int> pending_{0};
+  std::atomic<bool> stop_{false};
+  void (*task_)(void*, int) = nullptr;
+  void* context_ = nullptr;
+};
+
+/// The engine's pool (one per process). Starts with one thread.
+inline ThreadPool& thread_pool() {
+  static ThreadPool pool(1);
+  return pool;
+}
+inline void set_num_threads(int threads) { thread_pool().resize(threads); }
+inline int num_threads() { return thread_pool().threads(); }
+
+/// Splits [0, n) into `parts` contiguous ranges; range k is [split_begin(n, parts, k), split_begin(n, parts, k+1)).
+inline long split_begin(long n, int parts, int k) { return n * k / parts; }
+
+}  // namespace cosil::nn

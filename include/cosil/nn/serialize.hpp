@@ -1,0 +1,278 @@
+// cosil/nn/serialize.hpp — saving and loading a network's parameters.
+//
+// The cosil parameter file (version 1), all integers little-endian:
+//
+//   offset  size  field
+//   0       8     magic "COSILPAR"
+//   8       4     format version (1)
+//   12      4     scalar size in bytes: 4 (float32) or 8 (float64)
+//   16      4     number of tensors K
+//   then K times:   u32 name length L, L bytes of name (UTF-8), u32 rows, u32 cols,
+//                   rows·cols scalars in row-major order (PyTorch's order for a rows × cols tensor)
+//   end−4   4     CRC-32 (IEEE) of every byte before it
+//
+// Loading checks, in order, and names what is wrong: the magic, the version, the scalar type, the tensor
+// count, each tensor's name and shape, truncation, and the checksum. Files are written atomically (a
+// temporary file in the same folder, then rename), so a crash never leaves a half-written file.
+//
+// `save_npz` writes the same tensors as a NumPy .npz archive (one .npy per tensor, named by the tensor's
+// name), readable with numpy.load for inspection or for loading into PyTorch.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <unistd.h>
+#include <string>
+#include <vector>
+
+#include "cosil/nn/types.hpp"
+
+namespace cosil::nn {
+
+namespace io {
+
+inline std::uint32_t crc32(const unsigned char* data, std::size_t size, std::uint32_t crc = 0) {
+  static const auto table = [] {
+    std::array<std::uint32_t, 256> t{};
+    for (std::uint32_t i = 0; i < 256; ++i) {
+      std::uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  crc = ~crc;
+  for (std::size_t i = 0; i < size; ++i) crc = table[(crc ^ data[i]) & 0xffu] ^ (crc >> 8);
+  return ~crc;
+}
+
+/// A growing byte buffer with little-endian writers.
+struct Bytes {
+  std::vector<unsigned char> data;
+  void put(const void* p, std::size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    data.insert(data.end(), c, c + n);
+  }
+  template <class T>
+  void put_le(T value) {
+    static_assert(std::is_integral_v<T>);
+    for (std::size_t i = 0; i < sizeof(T); ++i) data.push_back(static_cast<unsigned char>((static_cast<std::uint64_t>(value) >> (8 * i)) & 0xffu));
+  }
+  void put_string(const std::string& s) { put(s.data(), s.size()); }
+};
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, flushed, then renamed over it.
+inline void write_atomically(const std::filesystem::path& path, const std::vector<unsigned char>& bytes) {
+  const auto parent = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  std::error_code ec;
+  std::filesystem::create_directories(parent, ec);
+  const auto tmp = parent / (path.filename().string() + ".tmp" + std::to_string(::getpid()));
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError("cannot write " + tmp.string());
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    if (!out) throw IoError("write failed: " + tmp.string());
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp);
+    throw IoError("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
+  }
+}
+
+inline std::vector<unsigned char> read_all(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot open " + path.string());
+  return std::vector<unsigned char>(std::istreambuf_iterator<char>(in), {});
+}
+
+/// Reads little-endian fields and reports truncation with the byte offset.
+struct Reader {
+  const std::vector<unsigned char>& data;
+  std::size_t pos = 0;
+  std::string what;
+  void need(std::size_t n) const {
+    if (pos + n > data.size())
+      throw IoError(what + ": truncated (needs " + std::to_string(pos + n) + " bytes, has " + std::to_string(data.size()) + ")");
+  }
+  template <class T>
+  T get_le() {
+    need(sizeof(T));
+    std::uint64_t v = 0;
+    for (std::size_t i = 0; i < sizeof(T); ++i) v |= static_cast<std::uint64_t>(data[pos + i]) << (8 * i);
+    pos += sizeof(T);
+    return static_cast<T>(v);
+  }
+  void get(void* p, std::size_t n) {
+    need(n);
+    std::memcpy(p, data.data() + pos, n);
+    pos += n;
+  }
+};
+
+}  // namespace io
+
+inline constexpr char parameter_file_magic[8] = {'C', 'O', 'S', 'I', 'L', 'P', 'A', 'R'};
+inline constexpr std::uint32_t parameter_file_version = 1;
+
+template <class S>
+std::vector<unsigned char> encode_parameters(const ParameterList<S>& list) {
+  static_assert(std::is_same_v<S, float> || std::is_same_v<S, double>);
+  io::Bytes b;
+  b.put(parameter_file_magic, 8);
+  b.put_le<std::uint32_t>(parameter_file_version);
+  b.put_le<std::uint32_t>(sizeof(S));
+  b.put_le<std::uint32_t>(static_cast<std::uint32_t>(list.size()));
+  for (const auto& ref : list) {
+    const auto& v = ref.parameter->value;
+    b.put_le<std::uint32_t>(static_cast<std::uint32_t>(ref.name.size()));
+    b.put_string(ref.name);
+    b.put_le<std::uint32_t>(static_cast<std::uint32_t>(v.rows()));
+    b.put_le<std::uint32_t>(static_cast<std::uint32_t>(v.cols()));
+    for (Index i = 0; i < v.rows(); ++i)
+      for (Index j = 0; j < v.cols(); ++j) {
+        const S x = v(i, j);
+        b.put(&x, sizeof(S));  // IEEE 754, little-endian hosts (checked at load through the checksum)
+      }
+  }
+  const std::uint32_t crc = io::crc32(b.data.data(), b.data.size());
+  b.put_le<std::uint32_t>(crc);
+  return b.data;
+}
+
+template <class S>
+void save_parameters(const std::filesystem::path& path, const ParameterList<S>& list) {
+  io::write_atomically(path, encode_parameters(list));
+}
+
+/// Loads into `list`, whose names and shapes must match the file's exactly. Nothing is changed unless the
+/// whole file is valid.
+template <class S>
+void decode_parameters(const std::vector<unsigned char>& bytes, const ParameterList<S>& list, const std::string& what) {
+  io::Reader r{bytes, 0, what};
+  char magic[8];
+  r.get(magic, 8);
+  if (std::memcmp(magic, parameter_file_magic, 8) != 0) throw IoError(what + ": not a cosil parameter file (bad magic)");
+  const auto version = r.get_le<std::uint32_t>();
+  if (version != parameter_file_version)
+    throw IoError(what + ": format version " + std::to_string(version) + ", this build reads version " + std::to_string(parameter_file_version));
+  const auto scalar = r.get_le<std::uint32_t>();
+  if (scalar != sizeof(S))
+    throw IoError(what + ": holds " + (scalar == 4 ? std::string("float32") : scalar == 8 ? std::string("float64") : "scalar size " + std::to_string(scalar)) +
+                  " values, the network is " + (sizeof(S) == 4 ? "float32" : "float64"));
+  const auto count = r.get_le<std::uint32_t>();
+  if (count != list.size())
+    throw IoError(what + ": holds " + std::to_string(count) + " tensors, the network has " + std::to_string(list.size()));
+  std::vector<Matrix<S>> values(list.size());
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const auto len = r.get_le<std::uint32_t>();
+    if (len > 4096) throw IoError(what + ": tensor " + std::to_string(k) + " has a name of " + std::to_string(len) + " bytes (corrupt)");
+    std::string name(len, '\0');
+    r.get(name.data(), len);
+    const auto rows = r.get_le<std::uint32_t>();
+    const auto cols = r.get_le<std::uint32_t>();
+    const auto& expected = list[k];
+    if (name != expected.name)
+      throw IoError(what + ": tensor " + std::to_string(k) + " is '" + name + "', the network expects '" + expected.name + "'");
+    const auto& v = expected.parameter->value;
+    if (rows != v.rows() || cols != v.cols())
+      throw IoError(what + ": tensor '" + name + "' is " + std::to_string(rows) + "x" + std::to_string(cols) +
+                    ", the network's is " + std::to_string(v.rows()) + "x" + std::to_string(v.cols()));
+    values[k].resize(rows, cols);
+    for (Index i = 0; i < v.rows(); ++i)
+      for (Index j = 0; j < v.cols(); ++j) r.get(&values[k](i, j), sizeof(S));
+  }
+  r.need(4);
+  const std::size_t body = r.pos;
+  const auto stored = r.get_le<std::uint32_t>();
+  if (r.pos != bytes.size())
+    throw IoError(what + ": " + std::to_string(bytes.size() - r.pos) + " unexpected bytes after the checksum");
+  const auto actual = io::crc32(bytes.data(), body);
+  if (stored != actual) throw IoError(what + ": checksum mismatch (file corrupt)");
+  for (std::size_t k = 0; k < list.size(); ++k) list[k].parameter->value = values[k];
+}
+
+template <class S>
+void load_parameters(const std::filesystem::path& path, const ParameterList<S>& list) {
+  decode_parameters(io::read_all(path), list, path.string());
+}
+
+/// NumPy .npz (an uncompressed zip of .npy files), one array per tensor, float32 or float64, C order.
+template <class S>
+void save_npz(const std::filesystem::path& path, const ParameterList<S>& list) {
+  io::Bytes zip, central;
+  std::uint16_t entries = 0;
+  for (const auto& ref : list) {
+    const auto& v = ref.parameter->value;
+    io::Bytes npy;
+    npy.put("\x93NUMPY\x01\x00", 8);
+    std::string header = std::string("{'descr': '<") + (sizeof(S) == 4 ? "f4" : "f8") +
+                         "', 'fortran_order': False, 'shape': (" + std::to_string(v.rows()) + ", " + std::to_string(v.cols()) + "), }";
+    while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+    header += '\n';
+    npy.put_le<std::uint16_t>(static_cast<std::uint16_t>(header.size()));
+    npy.put_string(header);
+    for (Index i = 0; i < v.rows(); ++i)
+      for (Index j = 0; j < v.cols(); ++j) {
+        const S x = v(i, j);
+        npy.put(&x, sizeof(S));
+      }
+    const std::string name = ref.name + ".npy";
+    const std::uint32_t crc = io::crc32(npy.data.data(), npy.data.size());
+    const auto offset = static_cast<std::uint32_t>(zip.data.size());
+    const auto size = static_cast<std::uint32_t>(npy.data.size());
+    // local file header (stored, no compression)
+    zip.put_le<std::uint32_t>(0x04034b50);
+    zip.put_le<std::uint16_t>(20);
+    zip.put_le<std::uint16_t>(0);
+    zip.put_le<std::uint16_t>(0);
+    zip.put_le<std::uint16_t>(0);
+    zip.put_le<std::uint16_t>(0x21);
+    zip.put_le<std::uint32_t>(crc);
+    zip.put_le<std::uint32_t>(size);
+    zip.put_le<std::uint32_t>(size);
+    zip.put_le<std::uint16_t>(static_cast<std::uint16_t>(name.size()));
+    zip.put_le<std::uint16_t>(0);
+    zip.put_string(name);
+    zip.put(npy.data.data(), npy.data.size());
+    // central directory entry
+    central.put_le<std::uint32_t>(0x02014b50);
+    central.put_le<std::uint16_t>(20);
+    central.put_le<std::uint16_t>(20);
+    central.put_le<std::uint16_t>(0);
+    central.put_le<std::uint16_t>(0);
+    central.put_le<std::uint16_t>(0);
+    central.put_le<std::uint16_t>(0x21);
+    central.put_le<std::uint32_t>(crc);
+    central.put_le<std::uint32_t>(size);
+    central.put_le<std::uint32_t>(size);
+    central.put_le<std::uint16_t>(static_cast<std::uint16_t>(name.size()));
+    central.put_le<std::uint16_t>(0);
+    central.put_le<std::uint16_t>(0);
+    central.put_le<std::uint16_t>(0);
+    central.put_le<std::uint16_t>(0);
+    central.put_le<std::uint32_t>(0);
+    central.put_le<std::uint32_t>(offset);
+    central.put_string(name);
+    ++entries;
+  }
+  const auto central_offset = static_cast<std::uint32_t>(zip.data.size());
+  zip.put(central.data.data(), central.data.size());
+  zip.put_le<std::uint32_t>(0x06054b50);
+  zip.put_le<std::uint16_t>(0);
+  zip.put_le<std::uint16_t>(0);
+  zip.put_le<std::uint16_t>(entries);
+  zip.put_le<std::uint16_t>(entries);
+  zip.put_le<std::uint32_t>(static_cast<std::uint32_t>(central.data.size()));
+  zip.put_le<std::uint32_t>(central_offset);
+  zip.put_le<std::uint16_t>(0);
+  io::write_atomically(path, zip.data);
+}
+
+}  // namespace cosil::nn

@@ -1,0 +1,93 @@
+// cosil/nn/types.hpp — matrices, views and parameters of the engine.
+//
+// Layout: one column per sample (MiniDNN's convention), column-major Eigen matrices. A time-major batch of
+// sequences is packed (see cosil/memory/packed.hpp): the columns of time step t follow those of t-1, and only
+// valid steps have a column, so every layer between the recurrent ones works on a plain (features × N)
+// matrix with no padding.
+//
+// Layers read and write through `ConstRef` / `MutRef` (Eigen::Ref with a dynamic outer stride), which bind to
+// whole matrices and to column ranges (`M.leftCols(n)`, `M.middleCols(a, n)`) without a copy. Workspaces
+// are matrices sized once to a capacity in columns; a batch uses their left columns, so changing the number
+// of valid steps from batch to batch never allocates.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "cosil/core/error.hpp"
+
+namespace cosil::nn {
+
+using Index = Eigen::Index;
+
+template <class S>
+using Matrix = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;  // column-major
+template <class S>
+using Vector = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+template <class S>
+using MutRef = Eigen::Ref<Matrix<S>, 0, Eigen::OuterStride<>>;
+template <class S>
+using ConstRef = Eigen::Ref<const Matrix<S>, 0, Eigen::OuterStride<>>;
+
+/// A trainable tensor: its value and the gradient accumulated by backward passes (same shape).
+template <class S>
+struct Parameter {
+  std::string name;  ///< e.g. "weight", "weight_ih_l0" (PyTorch's names); networks prefix their path
+  Matrix<S> value;
+  Matrix<S> grad;
+
+  Parameter() = default;
+  Parameter(std::string n, Index rows, Index cols)
+      : name(std::move(n)), value(Matrix<S>::Zero(rows, cols)), grad(Matrix<S>::Zero(rows, cols)) {}
+};
+
+/// A flat list of a network's parameters with their full names, collected once (e.g. at a learner's
+/// construction) from the network's `for_each_parameter(prefix, f)`; optimisers, Polyak averaging and
+/// (de)serialisation iterate over it.
+template <class S>
+struct ParameterRef {
+  std::string name;
+  Parameter<S>* parameter;
+};
+template <class S>
+using ParameterList = std::vector<ParameterRef<S>>;
+
+template <class S, class Net>
+ParameterList<S> parameters_of(Net& net, const std::string& prefix = "") {
+  ParameterList<S> list;
+  net.for_each_parameter(prefix, [&](const std::string& name, Parameter<S>& p) { list.push_back({name, &p}); });
+  return list;
+}
+
+template <class S>
+void zero_grad(const ParameterList<S>& list) {
+  for (auto& ref : list) ref.parameter->grad.setZero();
+}
+
+template <class S>
+Index parameter_count(const ParameterList<S>& list) {
+  Index n = 0;
+  for (auto& ref : list) n += ref.parameter->value.size();
+  return n;
+}
+
+/// Makes `m` at least rows × cols (rows exact); never shrinks, so a workspace sized to its largest batch once
+/// is never reallocated.
+template <class S>
+void reserve_cols(Matrix<S>& m, Index rows, Index cols) {
+  if (m.rows() != rows || m.cols() < cols) m.resize(rows, std::max(cols, m.rows() == rows ? m.cols() : Index{0}));
+}
+
+inline std::string join_name(const std::string& prefix, const std::string& name) {
+  return prefix.empty() ? name : prefix + "." + name;
+}
+
+/// Checks a view's shape and names it in the error.
+template <class M>
+void require_shape(const M& m, Index rows, Index cols, const char* what) {
+  if (m.rows() != rows || m.cols() != cols)
+    throw Error(detail::concat(what, " has shape ", m.rows(), "x", m.cols(), ", expected ", rows, "x", cols));
+}
+
+}  // namespace cosil::nn

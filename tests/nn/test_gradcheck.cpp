@@ -1,0 +1,246 @@
+// Central finite differences in double for every layer: input gradients and parameter gradients,
+// relative error ≤ 1e-6 (issue #3). The loss is L = Σ C ⊙ output for a fixed random C.
+#include <catch2/catch.hpp>
+
+#include "cosil/core/rng.hpp"
+#include "cosil/memory/packed.hpp"
+#include "cosil/nn/encoder.hpp"
+#include "cosil/nn/gradcheck.hpp"
+#include "cosil/nn/gru.hpp"
+#include "cosil/nn/heads.hpp"
+#include "cosil/nn/init.hpp"
+#include "cosil/nn/lstm.hpp"
+#include "cosil/nn/mlp.hpp"
+
+using namespace cosil;
+using namespace cosil::nn;
+using M = Matrix<double>;
+
+namespace {
+constexpr double tolerance = 1e-6;
+
+M random_matrix(Index rows, Index cols, Rng& rng, double scale = 1.0) {
+  M m(rows, cols);
+  for (Index j = 0; j < cols; ++j)
+    for (Index i = 0; i < rows; ++i) m(i, j) = scale * rng.normal();
+  return m;
+}
+
+template <class Net>
+void check_parameters(Net& net, const std::function<double()>& loss, const std::function<void()>& analytic) {
+  auto params = parameters_of<double>(net);
+  zero_grad(params);
+  analytic();
+  for (auto& ref : params) {
+    const M grad = ref.parameter->grad;
+    const M numeric = numerical_gradient<double>(ref.parameter->value, loss);
+    INFO("parameter " << ref.name);
+    CHECK(relative_error(grad, numeric) <= tolerance);
+  }
+}
+}  // namespace
+
+TEST_CASE("Linear: finite differences", "[nn][gradcheck]") {
+  Rng rng(1);
+  Linear<double> lin(4, 3);
+  init_pytorch_default(lin, rng);
+  M X = random_matrix(4, 5, rng), C = random_matrix(3, 5, rng), Y(3, 5), dX(4, 5);
+  auto loss = [&] {
+    lin.forward(X, Y);
+    return (Y.array() * C.array()).sum();
+  };
+  loss();
+  lin.backward_input(C, dX);
+  CHECK(relative_error(dX, numerical_gradient<double>(X, loss)) <= tolerance);
+  check_parameters(lin, loss, [&] {
+    loss();
+    lin.accumulate_gradients(X, C);
+  });
+}
+
+TEST_CASE("Mlp with ReLU: finite differences", "[nn][gradcheck]") {
+  Rng rng(2);
+  Mlp<double> mlp(5, {7, 6}, 3);
+  for (std::size_t l = 0; l < mlp.depth(); ++l) init_pytorch_default(mlp.layer(l), rng);
+  M X = random_matrix(5, 8, rng), C = random_matrix(3, 8, rng), dX(5, 8);
+  MlpWorkspace<double> ws;
+  auto loss = [&] {
+    mlp.forward(X, ws);
+    return (mlp.output(ws).array() * C.array()).sum();
+  };
+  loss();
+  MutRef<double> dx = dX;
+  mlp.backward(X, ws, C, &dx, false);
+  CHECK(relative_error(dX, numerical_gradient<double>(X, loss)) <= tolerance);
+  check_parameters(mlp, loss, [&] {
+    loss();
+    mlp.backward(X, ws, C, nullptr);
+  });
+}
+
+TEST_CASE("Conv2d (kernel 3, stride 2) and MaxPool2d: finite differences", "[nn][gradcheck]") {
+  Rng rng(3);
+  Conv2d<double> conv({7, 6, 2}, 3, 3, 2);
+  init_pytorch_default(conv, rng);
+  MaxPool2d<double> pool({7, 6, 2}, 2);
+  M X = random_matrix(7 * 6 * 2, 2, rng);
+  const M C = random_matrix(conv.output_shape().size(), 2, rng), Cp = random_matrix(pool.output_shape().size(), 2, rng);
+  ConvWorkspace<double> ws;
+  auto loss = [&] {
+    conv.forward(X, ws);
+    return (conv.output(ws).array() * C.array()).sum();
+  };
+  loss();
+  M dX(X.rows(), X.cols());
+  MutRef<double> dx = dX;
+  conv.backward(ws, C, &dx, false);
+  CHECK(relative_error(dX, numerical_gradient<double>(X, loss)) <= tolerance);
+  check_parameters(conv, loss, [&] {
+    loss();
+    conv.backward(ws, C, nullptr);
+  });
+
+  PoolWorkspace<double> pws;
+  auto pool_loss = [&] {
+    pool.forward(X, pws);
+    return (pool.output(pws).array() * Cp.array()).sum();
+  };
+  pool_loss();
+  pool.backward(pws, Cp, dX);
+  CHECK(relative_error(dX, numerical_gradient<double>(X, pool_loss)) <= tolerance);
+}
+
+TEST_CASE("the Minigrid encoder: finite differences for every parameter", "[nn][gradcheck]") {
+  Rng rng(4);
+  auto enc = ConvEncoder<double>::minigrid();
+  for (auto& conv : enc.convolutions()) init_pytorch_default(conv, rng);
+  M X = random_matrix(147, 2, rng, 2.0);
+  const M C = random_matrix(64, 2, rng);
+  ConvEncoderWorkspace<double> ws;
+  auto loss = [&] {
+    enc.forward(X, ws);
+    return (enc.output(ws).array() * C.array()).sum();
+  };
+  check_parameters(enc, loss, [&] {
+    loss();
+    enc.backward(X, ws, C);
+  });
+}
+
+namespace {
+// Checks a recurrent layer over a padded batch of unequal lengths: the loss reads only valid steps, the
+// gradient w.r.t. the padded input is zero at padded steps (numerically and analytically), and every
+// parameter's gradient matches finite differences.
+template <class Layer>
+void check_recurrent(Layer& layer, const std::vector<int>& lengths, int threads) {
+  set_num_threads(threads);
+  Rng rng(5);
+  init_recurrent(layer, rng);
+  for (auto* p : {&layer.bias_ih(), &layer.bias_hh()}) p->value = random_matrix(p->value.rows(), 1, rng, 0.3);
+  const memory::PackedLayout layout(lengths);
+  const int T = layout.steps(), B = layout.sequences();
+  const Index in = layer.in(), H = layer.hidden();
+  M Xpad = random_matrix(in, T * B, rng);
+  const M Cpad = random_matrix(H, T * B, rng);
+  M X(in, layout.total()), C(H, layout.total());
+  memory::pack(layout, Cpad, C);
+  RecurrentWorkspace<double> ws;
+  auto loss = [&] {
+    memory::pack(layout, Xpad, X);
+    layer.forward(layout, X, ws);
+    return (layer.output(ws).array() * C.array()).sum();
+  };
+  loss();
+  M dX(in, layout.total()), dXpad(in, T * B);
+  MutRef<double> dx = dX;
+  auto params = parameters_of<double>(layer);
+  zero_grad(params);
+  layer.backward(layout, X, ws, C, &dx);
+  memory::unpack(layout, dX, T, dXpad);
+  const M numeric = numerical_gradient<double>(Xpad, loss);
+  CHECK(relative_error(dXpad, numeric) <= tolerance);
+  for (int t = 0; t < T; ++t)
+    for (int b = 0; b < B; ++b)
+      if (t >= lengths[static_cast<std::size_t>(b)]) {
+        CHECK(dXpad.col(t * B + b).isZero(0.0));
+        CHECK(numeric.col(t * B + b).isZero(0.0));
+      }
+  for (auto& ref : params) {
+    const M grad = ref.parameter->grad;
+    INFO("parameter " << ref.name << " with " << threads << " thread(s)");
+    CHECK(relative_error(grad, numerical_gradient<double>(ref.parameter->value, loss)) <= tolerance);
+  }
+  set_num_threads(1);
+}
+}  // namespace
+
+TEST_CASE("LSTM: finite differences over 7 steps, unequal lengths, padded steps get zero gradient", "[nn][gradcheck]") {
+  Lstm<double> lstm(3, 4);
+  check_recurrent(lstm, {7, 5, 2, 7, 1}, 1);
+  check_recurrent(lstm, {7, 5, 2, 7, 1}, 2);
+}
+
+TEST_CASE("GRU: finite differences over 7 steps, unequal lengths, padded steps get zero gradient", "[nn][gradcheck]") {
+  Gru<double> gru(3, 4);
+  check_recurrent(gru, {7, 5, 2, 7, 1}, 1);
+  check_recurrent(gru, {7, 5, 2, 7, 1}, 2);
+}
+
+TEST_CASE("squashed-Gaussian head: finite differences w.r.t. mean and log-std", "[nn][gradcheck]") {
+  Rng rng(6);
+  M mean = random_matrix(2, 6, rng), log_std = random_matrix(2, 6, rng, 0.5);
+  log_std(0, 0) = 2.5;  // clamped: zero gradient on both sides
+  const M c1 = random_matrix(2, 6, rng), c2 = random_matrix(1, 6, rng), c3 = random_matrix(2, 6, rng);
+  SquashedGaussian<double> head;
+  head.sample_noise(2, 6, rng);
+  head.epsilon(0, 0) = 0.1;  // keeps the clamped entry's tanh unsaturated, where finite differences are accurate
+  auto loss = [&] {
+    head.forward(mean, log_std);
+    return (head.action.array() * c1.array()).sum() + (head.log_prob.array() * c2.array()).sum() +
+           (head.deterministic.array() * c3.array()).sum();
+  };
+  loss();
+  M dm(2, 6), dl(2, 6);
+  head.backward(mean, log_std, c1, c2, c3, dm, dl);
+  CHECK(relative_error(dm, numerical_gradient<double>(mean, loss)) <= tolerance);
+  CHECK(relative_error(dl, numerical_gradient<double>(log_std, loss)) <= tolerance);
+  CHECK(dl(0, 0) == 0.0);
+}
+
+TEST_CASE("categorical head: finite differences w.r.t. the logits", "[nn][gradcheck]") {
+  Rng rng(7);
+  M logits = random_matrix(4, 6, rng, 2.0);
+  const M c1 = random_matrix(4, 6, rng), c2 = random_matrix(4, 6, rng);
+  Categorical<double> head;
+  auto loss = [&] {
+    head.forward(logits);
+    return (head.probs.array() * c1.array()).sum() + (head.log_probs.array() * c2.array()).sum();
+  };
+  loss();
+  M dz(4, 6);
+  head.backward(c1, c2, dz);
+  CHECK(relative_error(dz, numerical_gradient<double>(logits, loss)) <= tolerance);
+}
+
+TEST_CASE("single-step acting equals the sequence forward pass", "[nn][memory]") {
+  Rng rng(8);
+  for (int kind = 0; kind < 2; ++kind) {
+    Lstm<double> lstm(3, 4);
+    Gru<double> gru(3, 4);
+    init_recurrent(lstm, rng);
+    init_recurrent(gru, rng);
+    const memory::PackedLayout layout(std::vector<int>{6});
+    const M X = random_matrix(3, 6, rng);
+    RecurrentWorkspace<double> ws;
+    RecurrentState<double> state;
+    state.reset(4, 1);
+    M scratch;
+    for (int t = 0; t < 6; ++t) {
+      if (kind == 0) lstm.step(X.col(t), state, scratch);
+      else gru.step(X.col(t), state, scratch);
+    }
+    if (kind == 0) lstm.forward(layout, X, ws);
+    else gru.forward(layout, X, ws);
+    CHECK((state.h - ws.hidden.col(5)).cwiseAbs().maxCoeff() <= 1e-12);
+  }
+}
