@@ -47,5 +47,5 @@ endfunction()
 cosil_add_compile_fail_test(cf_not_an_env compile_fail/not_an_env.cpp "satisfaction of [^ ]*Env<|does not satisfy [^ ]*Env")
 cosil_add_compile_fail_test(cf_not_an_expert compile_fail/not_an_expert.cpp "satisfaction of [^ ]*Expert<|does not satisfy [^ ]*Expert")
 
-cosil_add_test(test_nn nn/test_fixtures.cpp nn/test_gradcheck.cpp)
+cosil_add_test(test_nn nn/test_fixtures.cpp nn/test_gradcheck.cpp nn/test_serialize.cpp)
 cosil_add_test(test_memory memory/test_packed.cpp)

@@ -116,4 +116,54 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
   }
 }
 
+/// A left operand packed once into the GEMM kernel's panel format, for products repeated with many small
+/// right operands: the recurrent product W_hh·h_{t-1} of every time step (and W_hhᵀ·δ in the backward pass).
+/// Eigen's product would repack the 512 × 128 weight at every step — as much memory traffic as the step's
+/// arithmetic; here each step packs only its (128 × batch) right operand. `multiply` is thread-safe
+/// (read-only on the packed panels), so the threads of a time loop share one PackedLhs.
+template <class S>
+class PackedLhs {
+ public:
+  /// Packs op(A) = A (trans = false) or Aᵀ (m × k).
+  void pack(const ConstRef<S>& A, bool trans) {
+    m_ = trans ? A.cols() : A.rows();
+    k_ = trans ? A.rows() : A.cols();
+    if (block_.size() < static_cast<std::size_t>(m_ * k_ + 64)) block_.resize(static_cast<std::size_t>(m_ * k_ + 64));
+    if (trans) pack_impl<Eigen::RowMajor>(A);
+    else pack_impl<Eigen::ColMajor>(A);
+  }
+  Index rows() const { return m_; }
+  Index depth() const { return k_; }
+
+  /// C (m × n) = alpha·op(A)·B + beta·C, with B (k × n); runs on the calling thread.
+  void multiply(S alpha, const ConstRef<S>& B, S beta, MutRef<S> C) const {
+    if (B.rows() != k_ || C.rows() != m_ || C.cols() != B.cols())
+      throw Error(cosil::detail::concat("PackedLhs: op(A) is ", m_, "x", k_, ", B is ", B.rows(), "x", B.cols(), ", C is ", C.rows(), "x", C.cols()));
+    if (beta == S(0)) C.setZero();
+    const Index n = B.cols();
+    if (n == 0 || m_ == 0 || k_ == 0) return;
+    using Traits = Eigen::internal::gebp_traits<S, S>;
+    using RhsMapper = Eigen::internal::const_blas_data_mapper<S, Index, Eigen::ColMajor>;
+    using ResMapper = Eigen::internal::blas_data_mapper<S, Index, Eigen::ColMajor, Eigen::Unaligned, 1>;
+    static thread_local std::vector<S, Eigen::aligned_allocator<S>> rhs_block;
+    if (rhs_block.size() < static_cast<std::size_t>(k_ * n + 64)) rhs_block.resize(static_cast<std::size_t>(k_ * n + 64) * 2);
+    Eigen::internal::gemm_pack_rhs<S, Index, RhsMapper, Traits::nr, Eigen::ColMajor> pack_rhs;
+    pack_rhs(rhs_block.data(), RhsMapper(B.data(), B.outerStride()), k_, n);
+    Eigen::internal::gebp_kernel<S, S, Index, ResMapper, Traits::mr, Traits::nr, false, false> gebp;
+    gebp(ResMapper(C.data(), C.outerStride()), block_.data(), rhs_block.data(), m_, k_, n, alpha);
+  }
+
+ private:
+  template <int Order>
+  void pack_impl(const ConstRef<S>& A) {
+    using Traits = Eigen::internal::gebp_traits<S, S>;
+    using LhsMapper = Eigen::internal::const_blas_data_mapper<S, Index, Order>;
+    Eigen::internal::gemm_pack_lhs<S, Index, LhsMapper, Traits::mr, Traits::LhsProgress, typename Traits::LhsPacket4Packing, Order> pack_lhs;
+    pack_lhs(block_.data(), LhsMapper(A.data(), A.outerStride()), k_, m_);
+  }
+
+  std::vector<S, Eigen::aligned_allocator<S>> block_;
+  Index m_ = 0, k_ = 0;
+};
+
 }  // namespace cosil::nn

@@ -52,6 +52,7 @@ class Gru {
     auto G = ws.gates.leftCols(n);
     gemm<S>(S(1), weight_ih_.value, false, X, false, S(0), G);
     G.colwise() += bias_ih_.value.col(0);
+    ws.recurrent.pack(weight_hh_.value, false);
     detail::for_each_sequence_group(layout, ws.bounds, [&](int r0, int r1) {
       for (int t = 0; t < layout.steps(); ++t) {
         const int r_end = std::min(r1, layout.batch_size(t));
@@ -64,7 +65,7 @@ class Gru {
           gh.colwise() = bias_hh_.value.col(0);
         } else {
           prev = ws.hidden.middleCols(layout.column(t - 1, r0), nb);
-          gemm<S>(S(1), weight_hh_.value, false, prev, false, S(0), gh, 1);
+          ws.recurrent.multiply(S(1), prev, S(0), gh);
           gh.colwise() += bias_hh_.value.col(0);
         }
         auto g = ws.gates.middleCols(c0, nb);
@@ -86,6 +87,7 @@ class Gru {
     const Index n = ws.columns, H = hidden_;
     require_shape(dH, H, n, "GRU output gradient");
     ws.dh_carry.leftCols(layout.sequences()).setZero();
+    ws.recurrent.pack(weight_hh_.value, true);
     detail::for_each_sequence_group(layout, ws.bounds, [&](int r0, int r1) {
       for (int t = layout.steps() - 1; t >= 0; --t) {
         const int r_end = std::min(r1, layout.batch_size(t));
@@ -110,7 +112,7 @@ class Gru {
         if (t > 0) {
           dh *= z;  // the direct path h' = … + z ⊙ h
           auto dh_prev = ws.dh_carry.middleCols(r0, nb);
-          gemm<S>(S(1), weight_hh_.value, true, dhh, false, S(1), dh_prev, 1);
+          ws.recurrent.multiply(S(1), dhh, S(1), dh_prev);
         }
       }
     });

@@ -34,6 +34,7 @@ struct RecurrentWorkspace {
   Matrix<S> dh_carry;     // (H × B) gradient flowing to h_{t-1}, by rank
   Matrix<S> dc_carry;     // (H × B) LSTM: gradient flowing to c_{t-1}, by rank
   std::vector<int> bounds;  // rank ranges per thread
+  PackedLhs<S> recurrent;   // W_hh (forward) or W_hhᵀ (backward), packed once per pass
   Index columns = 0;
 };
 
@@ -101,6 +102,7 @@ class Lstm {
     auto G = ws.gates.leftCols(n);
     gemm<S>(S(1), weight_ih_.value, false, X, false, S(0), G);  // all steps' input projections at once
     G.colwise() += bias_ih_.value.col(0) + bias_hh_.value.col(0);
+    ws.recurrent.pack(weight_hh_.value, false);
     detail::for_each_sequence_group(layout, ws.bounds, [&](int r0, int r1) {
       for (int t = 0; t < layout.steps(); ++t) {
         const int r_end = std::min(r1, layout.batch_size(t));
@@ -112,7 +114,7 @@ class Lstm {
           prev.setZero();
         } else {
           prev = ws.hidden.middleCols(layout.column(t - 1, r0), nb);
-          gemm<S>(S(1), weight_hh_.value, false, prev, false, S(1), g, 1);  // the recurrent product
+          ws.recurrent.multiply(S(1), prev, S(1), g);  // the recurrent product
         }
         auto i = g.topRows(H).array();
         auto f = g.middleRows(H, H).array();
@@ -142,6 +144,7 @@ class Lstm {
     require_shape(dH, H, n, "LSTM output gradient");
     ws.dh_carry.leftCols(layout.sequences()).setZero();
     ws.dc_carry.leftCols(layout.sequences()).setZero();
+    ws.recurrent.pack(weight_hh_.value, true);
     detail::for_each_sequence_group(layout, ws.bounds, [&](int r0, int r1) {
       for (int t = layout.steps() - 1; t >= 0; --t) {
         const int r_end = std::min(r1, layout.batch_size(t));
@@ -167,7 +170,7 @@ class Lstm {
           d.middleRows(H, H).array() = dc_carry * c_prev * f * (S(1) - f);  // df
           dc_carry *= f;
           auto dh_prev = ws.dh_carry.middleCols(r0, nb);
-          gemm<S>(S(1), weight_hh_.value, true, d, false, S(0), dh_prev, 1);
+          ws.recurrent.multiply(S(1), d, S(0), dh_prev);
         } else {
           d.middleRows(H, H).setZero();  // c_{-1} = 0
         }

@@ -1,0 +1,36 @@
+// cosil-bench: timings of cosil's engine, updates and environments; one JSON line per run.
+//   cosil-bench sequence [--memory lstm|gru] [--lengths full|mix] [--threads N] ...
+// See docs/performance.md for the figures and the commands that produced them.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include "cosil/core/error.hpp"
+
+namespace cosil::bench {
+int sequence_main(int argc, char** argv);
+int peak_main(int argc, char** argv);
+}
+
+int main(int argc, char** argv) {
+  const char* usage =
+      "usage: cosil-bench <command> [options]   (cosil-bench <command> --help for its options)\n"
+      "commands:\n"
+      "  sequence   forward + backward of the recurrent memory model (vs torch_sequence_model.py)\n"
+      "  peak       the machine's measured float FMA throughput\n";
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+    std::printf("%s", usage);
+    return argc < 2 ? 2 : 0;
+  }
+  try {
+    const std::string command = argv[1];
+    if (command == "sequence") return cosil::bench::sequence_main(argc, argv);
+    if (command == "peak") return cosil::bench::peak_main(argc, argv);
+    std::fprintf(stderr, "cosil-bench: unknown command '%s'\n%s", argv[1], usage);
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cosil-bench: %s\n", e.what());
+    return 2;
+  }
+}
