@@ -1,0 +1,65 @@
+// cosil/learner/config.hpp — the hyperparameters of a learner, with the paper's defaults (algorithms.md
+// §4.1), validated when a learner is built: a bad value names itself in the error.
+#pragma once
+
+#include <cmath>
+#include <optional>
+#include <string>
+
+#include "cosil/core/error.hpp"
+
+namespace cosil {
+
+/// How α is set (algorithms.md §1.6, §2.4).
+enum class AlphaMode { adaptive, fixed, linear_decay, exponential_decay };
+
+inline const char* to_string(AlphaMode m) {
+  switch (m) {
+    case AlphaMode::adaptive: return "adaptive";
+    case AlphaMode::fixed: return "fixed";
+    case AlphaMode::linear_decay: return "linear";
+    case AlphaMode::exponential_decay: return "exponential";
+  }
+  return "?";
+}
+
+struct LearnerConfig {
+  double gamma = 0.9;           ///< discount γ
+  double tau = 0.005;           ///< Polyak rate of the target critic
+  double actor_lr = 3e-4;       ///< Adam learning rate of the actor
+  double critic_lr = 3e-4;      ///< Adam learning rate of the critic
+  double alpha_lr = 1e-3;       ///< Adam learning rate of ℓ_α = log α
+  double target_divergence = 1.0;          ///< D̄ ≥ 0, COSIL (divergence units) [D3]
+  std::optional<double> target_entropy;    ///< H̄, SAC; default −|A| (continuous), 0.7·ln|A| (discrete)
+  double target_entropy_ratio = 0.7;       ///< β_H of the discrete default H̄ = β_H·ln|A|
+  AlphaMode alpha_mode = AlphaMode::adaptive;
+  double alpha_fixed = 1.0;     ///< α of AlphaMode::fixed
+  double alpha_start = 1.0;     ///< α₀ of the decays
+  double alpha_end = 0.0;       ///< α₁ of the decays (exponential: 1e-6 if left at 0)
+  int memory_hidden = 128;      ///< LSTM/GRU width
+  int mlp_hidden = 128;         ///< actor and critic MLP widths ([h, h])
+  int observation_embedding = 32;  ///< vector observations (CNN domains: the CNN's width)
+  int action_embedding = 8;
+  int critic_shortcut = 40;     ///< continuous / vector critic shortcut width
+
+  void validate() const {
+    require(std::isfinite(gamma) && gamma >= 0 && gamma <= 1, "gamma", gamma, "must be in [0, 1]");
+    require(std::isfinite(tau) && tau > 0 && tau <= 1, "tau", tau, "must be in (0, 1]");
+    require(std::isfinite(actor_lr) && actor_lr > 0, "actor_lr", actor_lr, "must be > 0");
+    require(std::isfinite(critic_lr) && critic_lr > 0, "critic_lr", critic_lr, "must be > 0");
+    require(std::isfinite(alpha_lr) && alpha_lr > 0, "alpha_lr", alpha_lr, "must be > 0");
+    require(std::isfinite(target_divergence) && target_divergence >= 0, "target_divergence", target_divergence,
+            "must be >= 0 (a target divergence, in the divergence's units)");
+    if (target_entropy) require(std::isfinite(*target_entropy), "target_entropy", *target_entropy, "must be finite");
+    require(alpha_fixed >= 0 && std::isfinite(alpha_fixed), "alpha_fixed", alpha_fixed, "must be >= 0");
+    require(alpha_start > 0 && std::isfinite(alpha_start), "alpha_start", alpha_start, "must be > 0");
+    require(alpha_end >= 0 && std::isfinite(alpha_end), "alpha_end", alpha_end, "must be >= 0");
+    require(memory_hidden >= 1, "memory_hidden", memory_hidden, "must be >= 1");
+    require(mlp_hidden >= 1, "mlp_hidden", mlp_hidden, "must be >= 1");
+    require(observation_embedding >= 1, "observation_embedding", observation_embedding, "must be >= 1");
+    require(action_embedding >= 1, "action_embedding", action_embedding, "must be >= 1");
+    require(critic_shortcut >= 1, "critic_shortcut", critic_shortcut, "must be >= 1");
+  }
+};
+
+}  // namespace cosil

@@ -1,0 +1,417 @@
+// cosil/learner/learner.hpp — Learner<Divergence, ActionSpace, Memory>: COSIL and recurrent SAC.
+//
+//   using Cosil = cosil::Learner<cosil::SquaredDistance, cosil::Box<1>, cosil::memory::Lstm<128>>;   // continuous
+//   using CosilD = cosil::Learner<cosil::CrossEntropy, cosil::Discrete<3>, cosil::memory::Lstm<128>>; // discrete
+//   using Sac = cosil::Learner<cosil::Entropy, cosil::Box<1>, cosil::memory::Gru<128>>;              // plain SAC
+//
+// One update (algorithms.md §1.5), on a batch of B whole episodes (cosil/replay/batch.hpp):
+//   1. one actor pass over every observation slot: π_k and R_k (the divergence D(μ_k, π_k), or log π for SAC);
+//      its slots k = t + 1 serve the critic target, its slots k = t the actor loss (the actor does not change
+//      in between, so one pass — with the same reparameterised samples — serves both);
+//   2. target y_t = r_t + γ(1 − d_t)·V̄_{t+1}, V̄_k = E_π[min_i Q̄_i(h_k, ·)] − α·R_k, with the target critic
+//      and the expert action at the NEXT observation μ_{t+1} [D1]; no gradient;
+//   3. critic loss Σ_i ⟨(Q_i(h_t, a_t) − y_t)²⟩, one Adam step over the whole critic;
+//   4. actor loss ⟨E_π[−min_i Q_i(h_t, ·)] + α·R_t⟩ through the just-updated critic (its parameters constant:
+//      only ∂Q/∂a is computed), one Adam step over the actor;
+//   5. Polyak averaging of the target critic, φ̄ ← (1 − τ)φ̄ + τφ;
+//   6. α step on the detached statistic ⟨R_t⟩ of step 1: COSIL L(ℓ_α) = e^ℓ(D̄ − ⟨D⟩), SAC e^ℓ(⟨H⟩ − H̄) [D3].
+// COSIL has no entropy term: the divergence replaces it (§2.2, §2.3).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "cosil/core/rng.hpp"
+#include "cosil/core/spaces.hpp"
+#include "cosil/divergence/divergence.hpp"
+#include "cosil/learner/config.hpp"
+#include "cosil/learner/networks.hpp"
+#include "cosil/memory/memory.hpp"
+#include "cosil/nn/adam.hpp"
+#include "cosil/nn/heads.hpp"
+#include "cosil/nn/serialize.hpp"
+#include "cosil/replay/batch.hpp"
+
+namespace cosil {
+
+/// What one update measured (means over the batch's valid transitions).
+struct UpdateStats {
+  double critic_loss = 0;  ///< Σ_i ⟨(Q_i − y)²⟩
+  double actor_loss = 0;
+  double regulariser = 0;  ///< ⟨R⟩: ⟨D⟩ for COSIL, ⟨log π⟩ = −⟨H⟩ for SAC
+  double alpha = 0;        ///< α after the update
+};
+
+namespace detail {
+template <class D, bool Discrete>
+constexpr bool divergence_fits() {
+  if constexpr (std::is_same_v<D, Entropy>) return true;
+  else return D::discrete == Discrete;
+}
+}  // namespace detail
+
+template <Divergence DivergenceT, ActionSpace ActionSpaceT, memory::Memory MemoryT, class S = float>
+class Learner {
+ public:
+  using Divergence = DivergenceT;
+  using Space = ActionSpaceT;
+  using Memory = MemoryT;
+  using Action = typename ActionSpaceT::Action;
+  using Rnn = typename MemoryT::template Layer<S>;
+  using Scalar = S;
+  static constexpr bool discrete = ActionSpaceT::is_discrete;
+  static constexpr int action_dim = ActionSpaceT::size;
+  static constexpr bool is_cosil = DivergenceT::uses_expert;
+  static_assert(detail::divergence_fits<DivergenceT, discrete>(),
+                "this divergence is for the other kind of action space (CrossEntropy/Kl/TotalVariation: Discrete; "
+                "SquaredDistance: Box)");
+
+  /// The state carried step by step while acting: the memory and the previous action.
+  struct ActingState {
+    nn::RecurrentState<S> memory;
+    nn::Matrix<S> previous_action;
+  };
+
+  Learner(const ObservationShape& shape, const LearnerConfig& config, std::uint64_t seed)
+      : config_((config.validate(), with_memory(config))), shape_(shape), rng_(seed) {
+    require(shape.size >= 1, "observation size", shape.size, "must be >= 1");
+    Rng init(seed ^ 0x5eedULL);
+    actor_ = Actor<S, Rnn>(shape, action_dim, discrete, config_, init);
+    critic_ = Critic<S, Rnn>(shape, action_dim, discrete, config_, init);
+    target_ = critic_;  // an exact copy at construction (§3.4)
+    actor_params_ = nn::parameters_of<S>(actor_, "actor");
+    critic_params_ = nn::parameters_of<S>(critic_, "critic");
+    target_params_ = nn::parameters_of<S>(target_, "critic_target");
+    log_alpha_ = nn::Parameter<S>("log_alpha", 1, 1);
+    actor_adam_ = nn::Adam<S>(actor_params_, {config_.actor_lr});
+    critic_adam_ = nn::Adam<S>(critic_params_, {config_.critic_lr});
+    alpha_adam_ = nn::Adam<S>({{"log_alpha", &log_alpha_}}, {config_.alpha_lr});
+    alpha_ = initial_alpha();
+    if (config_.target_entropy) target_entropy_ = *config_.target_entropy;
+    else target_entropy_ = discrete ? config_.target_entropy_ratio * std::log(static_cast<double>(action_dim))
+                                    : -static_cast<double>(action_dim);
+  }
+
+  template <class ObservationSpaceT>
+  static Learner for_observations(const LearnerConfig& config, std::uint64_t seed) {
+    return Learner(ObservationShape::of<ObservationSpaceT>(), config, seed);
+  }
+
+  Learner(const Learner&) = delete;  // the parameter lists point into this object
+  Learner& operator=(const Learner&) = delete;
+
+  const LearnerConfig& config() const { return config_; }
+  double alpha() const { return alpha_; }
+  double target_entropy() const { return target_entropy_; }
+  long updates() const { return updates_; }
+  const nn::ParameterList<S>& actor_parameters() const { return actor_params_; }
+  const nn::ParameterList<S>& critic_parameters() const { return critic_params_; }
+  const nn::ParameterList<S>& target_parameters() const { return target_params_; }
+
+  /// Sizes every workspace for batches of up to `observation_slots` columns (B·(L_max + 1)), so that no
+  /// update allocates afterwards.
+  void reserve(int observation_slots) { reserved_ = std::max(reserved_, observation_slots); }
+
+  /// The α schedules of §2.4 (fixed, linear, exponential), refreshed once per collected episode with
+  /// n = environment steps so far and N_total = the run's budget. No effect in adaptive mode.
+  void set_progress(long env_steps, long total_steps) {
+    const double n = static_cast<double>(env_steps), last = static_cast<double>(std::max(2L, total_steps) - 1);
+    const double a0 = config_.alpha_start;
+    switch (config_.alpha_mode) {
+      case AlphaMode::adaptive: return;
+      case AlphaMode::fixed: alpha_ = config_.alpha_fixed; return;
+      case AlphaMode::linear_decay: {
+        const double a1 = config_.alpha_end;
+        alpha_ = n <= 0 ? a0 : n >= last ? a1 : a0 + n * (a1 - a0) / last;
+        return;
+      }
+      case AlphaMode::exponential_decay: {
+        const double a1 = config_.alpha_end > 0 ? config_.alpha_end : 1e-6;
+        alpha_ = n <= 0 ? a0 : n >= last ? a1 : a0 * std::exp(std::log(a1 / a0) / last * n);
+        return;
+      }
+    }
+  }
+
+  UpdateStats update(const EpisodeBatch<S>& b) {
+    const int n1 = b.observation_slots, n0 = b.transitions, B = b.episodes();
+    require(n0 >= 1, "batch transitions", n0, "must be >= 1");
+    require(b.observations.rows() == shape_.size, "batch observation size", b.observations.rows(),
+            "does not match the learner's observation size");
+    const int cap = std::max(reserved_, n1);
+    const auto obs = b.observations.leftCols(n1);
+    const auto prev = b.previous_actions.leftCols(n1);
+    const S inv_n = S(1) / static_cast<S>(n0);
+    const S alpha = static_cast<S>(alpha_);
+    UpdateStats stats;
+
+    // 1. one actor pass over every observation slot
+    actor_.forward(b.layout, prev, obs, actor_ws_);
+    policy_forward(n1, cap);
+    nn::reserve_cols(regulariser_, 1, cap);
+    for (int k = 0; k < n1; ++k) regulariser_(0, k) = regulariser_at(b, k);
+
+    // 2. critic target with the target critic at the next observations (columns B … n1 − 1) [D1]
+    target_.forward_history(b.layout, prev, obs, target_ws_);
+    next_cols_.resize(static_cast<std::size_t>(n0));
+    for (int c = 0; c < n0; ++c) next_cols_[static_cast<std::size_t>(c)] = c + B;
+    if constexpr (!discrete) {
+      nn::reserve_cols(policy_actions_, action_dim, cap);
+      policy_actions_.leftCols(n0) = gaussian_.action.middleCols(B, n0);
+    }
+    target_.forward_heads(obs, next_cols_, &policy_actions_, target_ws_);
+    nn::reserve_cols(y_, 1, cap);
+    {
+      const auto q1 = target_.q_output(target_ws_, 0), q2 = target_.q_output(target_ws_, 1);
+      for (int c = 0; c < n0; ++c) {
+        const int k = c + B;
+        S v;
+        if constexpr (discrete) v = (categorical_.probs.col(k).array() * q1.col(c).array().min(q2.col(c).array())).sum();
+        else v = std::min(q1(0, c), q2(0, c));
+        v -= alpha * regulariser_(0, k);
+        y_(0, c) = b.rewards(0, c) + static_cast<S>(config_.gamma) * (S(1) - b.terminals(0, c)) * v;
+      }
+    }
+
+    // 3. critic step
+    critic_.forward_history(b.layout, prev, obs, critic_ws_);
+    critic_.forward_heads(obs, b.now, &b.actions, critic_ws_);
+    {
+      const int q_out = discrete ? action_dim : 1;
+      double loss = 0;
+      for (int i = 0; i < 2; ++i) {
+        nn::reserve_cols(critic_ws_.dq[i], q_out, cap);
+        auto dq = critic_ws_.dq[i].leftCols(n0);
+        dq.setZero();
+        const auto q = critic_.q_output(critic_ws_, i);
+        for (int c = 0; c < n0; ++c) {
+          const int a = discrete ? b.action_index[static_cast<std::size_t>(c)] : 0;
+          const S err = q(a, c) - y_(0, c);
+          loss += static_cast<double>(err) * err;
+          dq(a, c) = S(2) * err * inv_n;
+        }
+      }
+      stats.critic_loss = loss / n0;
+    }
+    nn::zero_grad(critic_params_);
+    critic_.backward(b.layout, prev, obs, b.now, critic_ws_);
+    critic_adam_.step();
+
+    // 4. actor step through the just-updated critic (only ∂Q/∂a)
+    critic_.forward_history(b.layout, prev, obs, critic_ws_);
+    if constexpr (!discrete)
+      for (int c = 0; c < n0; ++c) policy_actions_.col(c) = gaussian_.action.col(b.now[static_cast<std::size_t>(c)]);
+    critic_.forward_heads(obs, b.now, &policy_actions_, critic_ws_);
+    stats.actor_loss = actor_gradient(b, n1, n0, cap, alpha, inv_n);
+    nn::zero_grad(actor_params_);
+    actor_.backward(b.layout, prev, obs, actor_ws_);
+    actor_adam_.step();
+
+    // 5. Polyak averaging of the target critic
+    const S tau = static_cast<S>(config_.tau);
+    for (std::size_t p = 0; p < critic_params_.size(); ++p)
+      target_params_[p].parameter->value = (S(1) - tau) * target_params_[p].parameter->value + tau * critic_params_[p].parameter->value;
+
+    // 6. α step on the detached statistic ⟨R_t⟩ of step 1
+    double stat = 0;
+    for (int c = 0; c < n0; ++c) stat += regulariser_(0, b.now[static_cast<std::size_t>(c)]);
+    stat /= n0;
+    stats.regulariser = stat;
+    if (config_.alpha_mode == AlphaMode::adaptive) {
+      const double gap = is_cosil ? config_.target_divergence - stat : -stat - target_entropy_;
+      log_alpha_.grad(0, 0) = static_cast<S>(std::exp(static_cast<double>(log_alpha_.value(0, 0))) * gap);
+      alpha_adam_.step();
+      alpha_ = std::exp(static_cast<double>(log_alpha_.value(0, 0)));
+    }
+    stats.alpha = alpha_;
+    ++updates_;
+    return stats;
+  }
+
+  // ---- acting --------------------------------------------------------------------------------------------
+  ActingState initial_state() const {
+    ActingState s;
+    s.memory.reset(config_.memory_hidden, 1);
+    s.previous_action = nn::Matrix<S>::Zero(action_dim, 1);
+    return s;
+  }
+
+  /// One step of the history policy: deterministic (argmax / tanh(m), for evaluation and deployment) or
+  /// sampled (training rollouts). Carries the memory and the previous action in `state`.
+  template <class Observation>
+  Action act(ActingState& state, const Observation& observation, bool deterministic, Rng& rng) {
+    require(static_cast<int>(observation.size()) == shape_.size, "observation size", observation.size(),
+            "does not match the learner's observation size");
+    nn::reserve_cols(act_obs_, shape_.size, 1);
+    for (int j = 0; j < shape_.size; ++j) act_obs_(j, 0) = static_cast<S>(observation[static_cast<std::size_t>(j)]);
+    actor_.step(state.previous_action, act_obs_.leftCols(1), state.memory, act_ws_, act_scratch_);
+    const auto out = actor_.output(act_ws_);
+    Action a{};
+    if constexpr (discrete) {
+      int best = 0;
+      if (deterministic) {
+        out.col(0).maxCoeff(&best);
+      } else {
+        const S mx = out.col(0).maxCoeff();
+        double total = 0;
+        for (int j = 0; j < action_dim; ++j) total += std::exp(static_cast<double>(out(j, 0) - mx));
+        double u = rng.uniform() * total;
+        best = action_dim - 1;
+        for (int j = 0; j < action_dim; ++j) {
+          u -= std::exp(static_cast<double>(out(j, 0) - mx));
+          if (u < 0) {
+            best = j;
+            break;
+          }
+        }
+      }
+      a = best;
+      state.previous_action.setZero();
+      state.previous_action(best, 0) = S(1);
+    } else {
+      for (int j = 0; j < action_dim; ++j) {
+        const S m = out(j, 0);
+        if (deterministic) {
+          a[static_cast<std::size_t>(j)] = static_cast<float>(std::tanh(m));
+        } else {
+          const S ls = std::clamp(out(action_dim + j, 0), nn::SquashedGaussian<S>::log_std_min, nn::SquashedGaussian<S>::log_std_max);
+          a[static_cast<std::size_t>(j)] = static_cast<float>(std::tanh(m + std::exp(ls) * static_cast<S>(rng.normal())));
+        }
+        state.previous_action(j, 0) = static_cast<S>(a[static_cast<std::size_t>(j)]);
+      }
+    }
+    return a;
+  }
+
+  // ---- persistence ---------------------------------------------------------------------------------------
+  /// The deployable policy: the actor's parameters (cosil parameter file, cosil/nn/serialize.hpp).
+  void save_policy(const std::filesystem::path& path) const { nn::save_parameters(path, actor_params_); }
+  void load_policy(const std::filesystem::path& path) { nn::load_parameters(path, actor_params_); }
+  /// Actor, critic, target critic and log α.
+  void save_checkpoint(const std::filesystem::path& path) const { nn::save_parameters(path, all_parameters()); }
+  void load_checkpoint(const std::filesystem::path& path) {
+    nn::load_parameters(path, all_parameters());
+    alpha_ = std::exp(static_cast<double>(log_alpha_.value(0, 0)));
+  }
+
+ private:
+  static LearnerConfig with_memory(LearnerConfig c) {
+    c.memory_hidden = MemoryT::hidden;
+    return c;
+  }
+  double initial_alpha() const {
+    switch (config_.alpha_mode) {
+      case AlphaMode::fixed: return config_.alpha_fixed;
+      case AlphaMode::linear_decay:
+      case AlphaMode::exponential_decay: return config_.alpha_start;
+      case AlphaMode::adaptive: break;
+    }
+    return 1.0;  // ℓ_α = 0 (§1.6)
+  }
+  nn::ParameterList<S> all_parameters() const {
+    nn::ParameterList<S> all = actor_params_;
+    all.insert(all.end(), critic_params_.begin(), critic_params_.end());
+    all.insert(all.end(), target_params_.begin(), target_params_.end());
+    all.push_back({"log_alpha", const_cast<nn::Parameter<S>*>(&log_alpha_)});
+    return all;
+  }
+
+  void policy_forward(int n1, int cap) {
+    const auto out = actor_.output(actor_ws_);
+    if constexpr (discrete) {
+      categorical_.forward(out);
+    } else {
+      gaussian_.reserve(action_dim, cap);
+      gaussian_.sample_noise(action_dim, n1, rng_);
+      gaussian_.forward(out.topRows(action_dim), out.bottomRows(action_dim));
+    }
+  }
+
+  S regulariser_at(const EpisodeBatch<S>& b, int k) const {
+    if constexpr (discrete) {
+      const int expert = DivergenceT::uses_expert ? b.expert_index[static_cast<std::size_t>(k)] : 0;
+      return DivergenceT::template value<S>(categorical_.probs.col(k), categorical_.log_probs.col(k), expert);
+    } else {
+      return DivergenceT::template value<S>(gaussian_.deterministic.col(k), gaussian_.log_prob(0, k), b.expert_actions.col(k));
+    }
+  }
+
+  /// Fills actor_ws_.d_out with ∂L_π/∂(head outputs) and returns L_π.
+  double actor_gradient(const EpisodeBatch<S>& b, int n1, int n0, int cap, S alpha, S inv_n) {
+    const int outputs = actor_.outputs();
+    nn::reserve_cols(actor_ws_.d_out, outputs, cap);
+    double loss = 0;
+    const auto q1 = critic_.q_output(critic_ws_, 0), q2 = critic_.q_output(critic_ws_, 1);
+    if constexpr (discrete) {
+      nn::reserve_cols(d_probs_, action_dim, cap);
+      nn::reserve_cols(d_log_probs_, action_dim, cap);
+      d_probs_.leftCols(n1).setZero();
+      d_log_probs_.leftCols(n1).setZero();
+      for (int c = 0; c < n0; ++c) {
+        const int k = b.now[static_cast<std::size_t>(c)];
+        const auto min_q = q1.col(c).array().min(q2.col(c).array());
+        loss += static_cast<double>(-(categorical_.probs.col(k).array() * min_q).sum() + alpha * regulariser_(0, k));
+        d_probs_.col(k).array() = -inv_n * min_q;
+        const int expert = DivergenceT::uses_expert ? b.expert_index[static_cast<std::size_t>(k)] : 0;
+        DivergenceT::template gradient<S>(categorical_.probs.col(k), categorical_.log_probs.col(k), expert, alpha * inv_n,
+                                          d_probs_.col(k), d_log_probs_.col(k));
+      }
+      categorical_.backward(d_probs_.leftCols(n1), d_log_probs_.leftCols(n1), actor_ws_.d_out.leftCols(n1));
+    } else {
+      for (int i = 0; i < 2; ++i) {
+        nn::reserve_cols(critic_ws_.dq[i], 1, cap);
+        critic_ws_.dq[i].leftCols(n0).setZero();
+      }
+      for (int c = 0; c < n0; ++c) {
+        const int i = q1(0, c) <= q2(0, c) ? 0 : 1;  // ∂ min(Q1, Q2) goes to the smaller head
+        critic_ws_.dq[i](0, c) = -inv_n;
+        loss += static_cast<double>(alpha * regulariser_(0, b.now[static_cast<std::size_t>(c)]) - std::min(q1(0, c), q2(0, c)));
+      }
+      const auto dA = critic_.action_gradient(critic_ws_, n0);  // ∂L/∂ã at the transition columns
+      nn::reserve_cols(d_action_, action_dim, cap);
+      nn::reserve_cols(d_deterministic_, action_dim, cap);
+      nn::reserve_cols(d_log_prob_, 1, cap);
+      d_action_.leftCols(n1).setZero();
+      d_deterministic_.leftCols(n1).setZero();
+      d_log_prob_.leftCols(n1).setZero();
+      for (int c = 0; c < n0; ++c) {
+        const int k = b.now[static_cast<std::size_t>(c)];
+        d_action_.col(k) = dA.col(c);
+        S dlp = 0;
+        DivergenceT::template gradient<S>(gaussian_.deterministic.col(k), gaussian_.log_prob(0, k), b.expert_actions.col(k),
+                                          alpha * inv_n, d_deterministic_.col(k), dlp);
+        d_log_prob_(0, k) = dlp;
+      }
+      const auto out = actor_.output(actor_ws_);
+      gaussian_.backward(out.topRows(action_dim), out.bottomRows(action_dim), d_action_.leftCols(n1), d_log_prob_.leftCols(n1),
+                         d_deterministic_.leftCols(n1), actor_ws_.d_out.topRows(action_dim).leftCols(n1),
+                         actor_ws_.d_out.bottomRows(action_dim).leftCols(n1));
+    }
+    return loss / n0;
+  }
+
+  LearnerConfig config_;
+  ObservationShape shape_;
+  Rng rng_;  // the reparameterisation noise of the updates
+  Actor<S, Rnn> actor_;
+  Critic<S, Rnn> critic_, target_;
+  nn::ParameterList<S> actor_params_, critic_params_, target_params_;
+  nn::Parameter<S> log_alpha_;
+  nn::Adam<S> actor_adam_, critic_adam_, alpha_adam_;
+  double alpha_ = 1.0, target_entropy_ = 0.0;
+  long updates_ = 0;
+  int reserved_ = 0;
+
+  ActorWorkspace<S, Rnn> actor_ws_, act_ws_;
+  CriticWorkspace<S, Rnn> critic_ws_, target_ws_;
+  nn::SquashedGaussian<S> gaussian_;
+  nn::Categorical<S> categorical_;
+  nn::Matrix<S> regulariser_, y_, policy_actions_, d_probs_, d_log_probs_, d_action_, d_deterministic_, d_log_prob_;
+  nn::Matrix<S> act_obs_, act_scratch_;
+  std::vector<int> next_cols_;
+};
+
+}  // namespace cosil

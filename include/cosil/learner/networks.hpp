@@ -1,0 +1,335 @@
+// cosil/learner/networks.hpp — the recurrent actor and twin critic of algorithms.md §3.1–§3.4.
+//
+//   history   x_k = [ReLU(Linear(|A| → 8))(ā_k), encoder(o_k)] → LSTM/GRU(128), zero initial state
+//   actor     MLP [128, 128] on [h_k, shortcut(o_k)] → logits (discrete) or [mean; log-std] (continuous)
+//   critic    own history; shortcut ReLU(Linear(obs + |A| → 40))([o_k, a]) (continuous) or encoder(o_k)
+//             (discrete); two Q heads MLP [128, 128] → 1 (continuous) or |A| (discrete)
+// Actor and critic have separate memories and encoders (no sharing). Encoders: ReLU(Linear(obs → 32)) for
+// vectors, the Minigrid CNN (64) for 7×7×3 grids (§3.3).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "cosil/core/rng.hpp"
+#include "cosil/learner/config.hpp"
+#include "cosil/memory/packed.hpp"
+#include "cosil/nn/encoder.hpp"
+#include "cosil/nn/init.hpp"
+#include "cosil/nn/mlp.hpp"
+
+namespace cosil {
+
+/// The observation's structure as the networks see it: a flat vector, or an image (HWC).
+struct ObservationShape {
+  int size = 0;
+  nn::ImageShape image{};  ///< all zero for vector observations
+  bool is_image() const { return image.size() > 0; }
+
+  template <class ObservationSpaceT>
+  static ObservationShape of() {
+    ObservationShape s;
+    s.size = ObservationSpaceT::size;
+    constexpr auto shape = ObservationSpaceT::shape;
+    if constexpr (shape.size() == 3) s.image = {shape[0], shape[1], shape[2]};
+    return s;
+  }
+};
+
+template <class S>
+struct EncoderWorkspace {
+  nn::MlpWorkspace<S> mlp;
+  nn::ConvEncoderWorkspace<S> conv;
+};
+
+/// ReLU(Linear(in → width)) for vectors; the Minigrid CNN for 7×7×3 images (§3.3).
+template <class S>
+class ObservationEncoder {
+ public:
+  ObservationEncoder() = default;
+  ObservationEncoder(const ObservationShape& shape, int vector_width, Rng& rng, int extra_inputs = 0) {
+    if (shape.is_image()) {
+      require(shape.image == nn::ImageShape{7, 7, 3}, "image observation size", shape.size,
+              "the learner's CNN encoders take 7x7x3 Minigrid views");
+      require(extra_inputs == 0, "encoder extra inputs", extra_inputs, "an image encoder takes no action input");
+      conv_ = nn::ConvEncoder<S>::minigrid();
+      for (auto& c : conv_.convolutions()) nn::init_pytorch_default(c, rng);
+      image_ = true;
+    } else {
+      mlp_ = nn::Mlp<S>(shape.size + extra_inputs, {}, vector_width, true);
+      nn::init_pytorch_default(mlp_.layer(0), rng);
+    }
+  }
+  int out() const { return static_cast<int>(image_ ? conv_.out() : mlp_.out()); }
+  int in() const { return static_cast<int>(image_ ? conv_.in() : mlp_.in()); }
+
+  void forward(const nn::ConstRef<S>& X, EncoderWorkspace<S>& ws) const {
+    if (image_) conv_.forward(X, ws.conv);
+    else mlp_.forward(X, ws.mlp);
+  }
+  auto output(EncoderWorkspace<S>& ws) const { return image_ ? conv_.output(ws.conv) : mlp_.output(ws.mlp); }
+  /// Parameter gradients (when `params`), and dX for vector encoders when given.
+  void backward(const nn::ConstRef<S>& X, EncoderWorkspace<S>& ws, const nn::ConstRef<S>& dOut,
+                nn::MutRef<S>* dX = nullptr, bool params = true) {
+    if (image_) conv_.backward(X, ws.conv, dOut);
+    else mlp_.backward(X, ws.mlp, dOut, dX, params);
+  }
+  template <class F>
+  void for_each_parameter(const std::string& prefix, F&& f) {
+    if (image_) conv_.for_each_parameter(prefix, f);
+    else mlp_.for_each_parameter(prefix, f);
+  }
+
+ private:
+  bool image_ = false;
+  nn::Mlp<S> mlp_;
+  nn::ConvEncoder<S> conv_;
+};
+
+template <class S, class Rnn>
+struct HistoryWorkspace {
+  nn::MlpWorkspace<S> action;
+  EncoderWorkspace<S> observation;
+  nn::Matrix<S> input, d_input;
+  nn::RecurrentWorkspace<S> memory;
+};
+
+/// [previous-action embedding, observation encoding] → recurrent memory (§3.1, [D8]: no reward input).
+template <class S, class Rnn>
+class History {
+ public:
+  History() = default;
+  History(const ObservationShape& shape, int action_dim, const LearnerConfig& cfg, Rng& rng)
+      : action_(action_dim, {}, cfg.action_embedding, true),
+        observation_(shape, cfg.observation_embedding, rng),
+        memory_(cfg.action_embedding + observation_.out(), cfg.memory_hidden) {
+    nn::init_pytorch_default(action_.layer(0), rng);
+    nn::init_recurrent(memory_, rng);
+  }
+  int hidden() const { return static_cast<int>(memory_.hidden()); }
+  Rnn& memory() { return memory_; }
+
+  void forward(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
+               HistoryWorkspace<S, Rnn>& ws) const {
+    const nn::Index n = obs.cols(), ea = action_.out();
+    action_.forward(prev_actions, ws.action);
+    observation_.forward(obs, ws.observation);
+    nn::reserve_cols(ws.input, ea + observation_.out(), n);
+    ws.input.topRows(ea).leftCols(n) = action_.output(ws.action);
+    ws.input.bottomRows(observation_.out()).leftCols(n) = observation_.output(ws.observation);
+    memory_.forward(layout, ws.input.leftCols(n), ws.memory);
+  }
+  auto output(HistoryWorkspace<S, Rnn>& ws) const { return memory_.output(ws.memory); }
+
+  /// Parameter gradients from dH (hidden × N_obs). The inputs are batch data: no input gradient.
+  void backward(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
+                HistoryWorkspace<S, Rnn>& ws, const nn::ConstRef<S>& dH) {
+    const nn::Index n = obs.cols(), ea = action_.out();
+    nn::reserve_cols(ws.d_input, ws.input.rows(), n);
+    nn::MutRef<S> dx = ws.d_input.leftCols(n);
+    memory_.backward(layout, ws.input.leftCols(n), ws.memory, dH, &dx);
+    action_.backward(prev_actions, ws.action, ws.d_input.topRows(ea).leftCols(n), nullptr);
+    observation_.backward(obs, ws.observation, ws.d_input.bottomRows(observation_.out()).leftCols(n));
+  }
+
+  /// One acting step: embeds (ā, o) of B environments and advances the carried state.
+  void step(const nn::ConstRef<S>& prev_action, const nn::ConstRef<S>& obs, nn::RecurrentState<S>& state,
+            HistoryWorkspace<S, Rnn>& ws, nn::Matrix<S>& scratch) const {
+    const nn::Index n = obs.cols(), ea = action_.out();
+    action_.forward(prev_action, ws.action);
+    observation_.forward(obs, ws.observation);
+    nn::reserve_cols(ws.input, ea + observation_.out(), n);
+    ws.input.topRows(ea).leftCols(n) = action_.output(ws.action);
+    ws.input.bottomRows(observation_.out()).leftCols(n) = observation_.output(ws.observation);
+    memory_.step(ws.input.leftCols(n), state, scratch);
+  }
+
+  template <class F>
+  void for_each_parameter(const std::string& prefix, F&& f) {
+    action_.for_each_parameter(nn::join_name(prefix, "action_embedder"), f);
+    observation_.for_each_parameter(nn::join_name(prefix, "observation_embedder"), f);
+    memory_.for_each_parameter(nn::join_name(prefix, "memory"), f);
+  }
+
+ private:
+  nn::Mlp<S> action_;
+  ObservationEncoder<S> observation_;
+  Rnn memory_;
+};
+
+template <class S, class Rnn>
+struct ActorWorkspace {
+  HistoryWorkspace<S, Rnn> history;
+  EncoderWorkspace<S> shortcut;
+  nn::Matrix<S> head_input, d_head_input, d_hidden;
+  nn::MlpWorkspace<S> mlp;
+  nn::Matrix<S> d_out;  // gradient w.r.t. the head's outputs (logits, or mean and log-std)
+};
+
+/// The history policy: its output layer gives logits (discrete, |A|) or [mean; log-std] (continuous, 2|A|).
+template <class S, class Rnn>
+class Actor {
+ public:
+  Actor() = default;
+  Actor(const ObservationShape& shape, int action_dim, bool discrete, const LearnerConfig& cfg, Rng& rng)
+      : history_(shape, action_dim, cfg, rng), shortcut_(shape, cfg.observation_embedding, rng),
+        mlp_(history_.hidden() + shortcut_.out(), {cfg.mlp_hidden, cfg.mlp_hidden}, discrete ? action_dim : 2 * action_dim) {
+    nn::init_fan_in(mlp_.layer(0), rng);
+    nn::init_fan_in(mlp_.layer(1), rng);
+    nn::init_uniform(mlp_.layer(2), 1e-3, rng);  // policy output layer
+  }
+  History<S, Rnn>& history() { return history_; }
+  int outputs() const { return static_cast<int>(mlp_.out()); }
+
+  void forward(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
+               ActorWorkspace<S, Rnn>& ws) const {
+    const nn::Index n = obs.cols(), H = history_.hidden();
+    history_.forward(layout, prev_actions, obs, ws.history);
+    shortcut_.forward(obs, ws.shortcut);
+    nn::reserve_cols(ws.head_input, H + shortcut_.out(), n);
+    ws.head_input.topRows(H).leftCols(n) = history_.output(ws.history);
+    ws.head_input.bottomRows(shortcut_.out()).leftCols(n) = shortcut_.output(ws.shortcut);
+    mlp_.forward(ws.head_input.leftCols(n), ws.mlp);
+  }
+  auto output(ActorWorkspace<S, Rnn>& ws) const { return mlp_.output(ws.mlp); }
+
+  /// Parameter gradients from ws.d_out (outputs × N_obs).
+  void backward(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
+                ActorWorkspace<S, Rnn>& ws) {
+    const nn::Index n = obs.cols(), H = history_.hidden();
+    nn::reserve_cols(ws.d_head_input, H + shortcut_.out(), n);
+    nn::MutRef<S> dx = ws.d_head_input.leftCols(n);
+    mlp_.backward(ws.head_input.leftCols(n), ws.mlp, ws.d_out.leftCols(n), &dx);
+    shortcut_.backward(obs, ws.shortcut, ws.d_head_input.bottomRows(shortcut_.out()).leftCols(n));
+    history_.backward(layout, prev_actions, obs, ws.history, ws.d_head_input.topRows(H).leftCols(n));
+  }
+
+  /// One acting step for B environments; the head's outputs are `output(ws)` (outputs × B).
+  void step(const nn::ConstRef<S>& prev_action, const nn::ConstRef<S>& obs, nn::RecurrentState<S>& state,
+            ActorWorkspace<S, Rnn>& ws, nn::Matrix<S>& scratch) const {
+    const nn::Index n = obs.cols(), H = history_.hidden();
+    history_.step(prev_action, obs, state, ws.history, scratch);
+    shortcut_.forward(obs, ws.shortcut);
+    nn::reserve_cols(ws.head_input, H + shortcut_.out(), n);
+    ws.head_input.topRows(H).leftCols(n) = state.h;
+    ws.head_input.bottomRows(shortcut_.out()).leftCols(n) = shortcut_.output(ws.shortcut);
+    mlp_.forward(ws.head_input.leftCols(n), ws.mlp);
+  }
+
+  template <class F>
+  void for_each_parameter(const std::string& prefix, F&& f) {
+    history_.for_each_parameter(nn::join_name(prefix, "history"), f);
+    shortcut_.for_each_parameter(nn::join_name(prefix, "shortcut"), f);
+    mlp_.for_each_parameter(nn::join_name(prefix, "mlp"), f);
+  }
+
+ private:
+  History<S, Rnn> history_;
+  ObservationEncoder<S> shortcut_;
+  nn::Mlp<S> mlp_;
+};
+
+template <class S, class Rnn>
+struct CriticWorkspace {
+  HistoryWorkspace<S, Rnn> history;
+  nn::Matrix<S> shortcut_input, d_shortcut_input;  // [o; a] (continuous) or o, at the transition columns
+  EncoderWorkspace<S> shortcut;
+  nn::Matrix<S> head_input, d_head_input, d_hidden;
+  nn::MlpWorkspace<S> q[2];
+  nn::Matrix<S> dq[2];
+};
+
+/// The twin critic: own history, a shortcut, two Q heads. Q at the transition columns of a batch.
+template <class S, class Rnn>
+class Critic {
+ public:
+  Critic() = default;
+  Critic(const ObservationShape& shape, int action_dim, bool discrete, const LearnerConfig& cfg, Rng& rng)
+      : discrete_(discrete), action_dim_(action_dim), history_(shape, action_dim, cfg, rng),
+        shortcut_(shape, shape.is_image() ? 64 : cfg.critic_shortcut, rng, discrete ? 0 : action_dim) {
+    const int in = history_.hidden() + shortcut_.out(), out = discrete ? action_dim : 1;
+    for (auto& q : q_) {
+      q = nn::Mlp<S>(in, {cfg.mlp_hidden, cfg.mlp_hidden}, out);
+      nn::init_fan_in(q.layer(0), rng);
+      nn::init_fan_in(q.layer(1), rng);
+      nn::init_uniform(q.layer(2), 3e-3, rng);  // Q output layer
+    }
+  }
+  History<S, Rnn>& history() { return history_; }
+  bool discrete() const { return discrete_; }
+
+  /// The memory over all observation slots.
+  void forward_history(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions,
+                       const nn::ConstRef<S>& obs, CriticWorkspace<S, Rnn>& ws) const {
+    history_.forward(layout, prev_actions, obs, ws.history);
+  }
+
+  /// Q_1, Q_2 at N selected observation columns `cols` (the memory must have run), with the observations
+  /// there and, for continuous actions, the actions `actions` (|A| × N). Outputs: q_output(ws, i).
+  template <class Cols>
+  void forward_heads(const nn::ConstRef<S>& obs, const Cols& cols, const nn::Matrix<S>* actions, CriticWorkspace<S, Rnn>& ws) const {
+    const nn::Index n = static_cast<nn::Index>(cols.size()), H = history_.hidden(), o = obs.rows();
+    nn::reserve_cols(ws.shortcut_input, o + (discrete_ ? 0 : action_dim_), n);
+    nn::reserve_cols(ws.head_input, H + shortcut_.out(), n);
+    const auto memory = history_.output(ws.history);
+    for (nn::Index c = 0; c < n; ++c) {
+      const auto src = static_cast<nn::Index>(cols[static_cast<std::size_t>(c)]);
+      ws.shortcut_input.col(c).head(o) = obs.col(src);
+      ws.head_input.col(c).head(H) = memory.col(src);
+    }
+    if (!discrete_) ws.shortcut_input.bottomRows(action_dim_).leftCols(n) = actions->leftCols(n);
+    shortcut_.forward(ws.shortcut_input.leftCols(n), ws.shortcut);
+    ws.head_input.bottomRows(shortcut_.out()).leftCols(n) = shortcut_.output(ws.shortcut);
+    for (int i = 0; i < 2; ++i) q_[i].forward(ws.head_input.leftCols(n), ws.q[i]);
+  }
+  auto q_output(CriticWorkspace<S, Rnn>& ws, int i) const { return q_[i].output(ws.q[i]); }
+
+  /// Critic-loss backward: ws.dq[i] (q_out × N) → all critic parameter gradients (heads, shortcut, memory).
+  template <class Cols>
+  void backward(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
+                const Cols& cols, CriticWorkspace<S, Rnn>& ws) {
+    const nn::Index n = static_cast<nn::Index>(cols.size()), H = history_.hidden();
+    head_input_gradient(ws, n, true);
+    shortcut_.backward(ws.shortcut_input.leftCols(n), ws.shortcut, ws.d_head_input.bottomRows(shortcut_.out()).leftCols(n));
+    nn::reserve_cols(ws.d_hidden, H, obs.cols());
+    auto dH = ws.d_hidden.leftCols(obs.cols());
+    dH.setZero();
+    for (nn::Index c = 0; c < n; ++c) dH.col(cols[static_cast<std::size_t>(c)]) += ws.d_head_input.col(c).head(H);
+    history_.backward(layout, prev_actions, obs, ws.history, dH);
+  }
+
+  /// ∂(Σ dq_i·Q_i)/∂a for the actions of the last forward_heads (continuous), without touching parameter
+  /// gradients (the actor update, §1.5 step 3). Returns the |A| × N gradient block.
+  auto action_gradient(CriticWorkspace<S, Rnn>& ws, nn::Index n) {
+    head_input_gradient(ws, n, false);
+    nn::reserve_cols(ws.d_shortcut_input, ws.shortcut_input.rows(), n);
+    nn::MutRef<S> dx = ws.d_shortcut_input.leftCols(n);
+    shortcut_.backward(ws.shortcut_input.leftCols(n), ws.shortcut, ws.d_head_input.bottomRows(shortcut_.out()).leftCols(n), &dx, false);
+    return ws.d_shortcut_input.bottomRows(action_dim_).leftCols(n);
+  }
+
+  template <class F>
+  void for_each_parameter(const std::string& prefix, F&& f) {
+    history_.for_each_parameter(nn::join_name(prefix, "history"), f);
+    shortcut_.for_each_parameter(nn::join_name(prefix, "shortcut"), f);
+    q_[0].for_each_parameter(nn::join_name(prefix, "q1"), f);
+    q_[1].for_each_parameter(nn::join_name(prefix, "q2"), f);
+  }
+
+ private:
+  void head_input_gradient(CriticWorkspace<S, Rnn>& ws, nn::Index n, bool params) {
+    nn::reserve_cols(ws.d_head_input, ws.head_input.rows(), n);
+    for (int i = 0; i < 2; ++i) {
+      nn::MutRef<S> dx = ws.d_head_input.leftCols(n);
+      q_[i].backward(ws.head_input.leftCols(n), ws.q[i], ws.dq[i].leftCols(n), &dx, params, /*accumulate_input=*/i == 1);
+    }
+  }
+
+  bool discrete_ = false;
+  int action_dim_ = 0;
+  History<S, Rnn> history_;
+  ObservationEncoder<S> shortcut_;
+  nn::Mlp<S> q_[2];
+};
+
+}  // namespace cosil

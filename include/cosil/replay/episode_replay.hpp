@@ -1,0 +1,188 @@
+// cosil/replay/episode_replay.hpp — the episode replay buffer (algorithms.md §1.2, §1.3).
+//
+// Whole episodes: T + 1 observations (each stored once, in the observation space's own scalar type — uint8
+// for grids and images), T + 1 expert actions (the last observation's too [D1]), T actions, T rewards and
+// the terminated flags; an episode that hit the limit is truncated (its last transition bootstraps).
+// Discrete actions are stored as action numbers. Capacity is counted in transitions; when it is exceeded the
+// oldest whole episodes are evicted. Sampling draws B episodes uniformly with replacement and packs them into
+// an EpisodeBatch (cosil/replay/batch.hpp), whose storage is reused from batch to batch.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <vector>
+
+#include "cosil/core/rng.hpp"
+#include "cosil/core/spaces.hpp"
+#include "cosil/replay/batch.hpp"
+
+namespace cosil {
+
+template <class ObservationSpaceT, class ActionSpaceT>
+struct Episode {
+  using ObsScalar = typename ObservationSpaceT::Scalar;
+  using StoredAction = std::conditional_t<ActionSpaceT::is_discrete, std::int32_t, float>;
+  static constexpr int obs_size = ObservationSpaceT::size;
+  static constexpr int action_width = ActionSpaceT::is_discrete ? 1 : ActionSpaceT::size;
+
+  std::vector<ObsScalar> observations;       // (T + 1) × obs_size
+  std::vector<StoredAction> expert_actions;  // (T + 1) × action_width
+  std::vector<StoredAction> actions;         // T × action_width
+  std::vector<float> rewards;                // T
+  std::vector<std::uint8_t> terminated;      // T (1 only possibly at the last transition)
+  double return_ = 0.0;
+  bool success = false;
+
+  int transitions() const { return static_cast<int>(rewards.size()); }
+
+  void clear() {
+    observations.clear();
+    expert_actions.clear();
+    actions.clear();
+    rewards.clear();
+    terminated.clear();
+    return_ = 0;
+    success = false;
+  }
+  /// o_0 and μ(s_0).
+  void begin(const typename ObservationSpaceT::Observation& o, const typename ActionSpaceT::Action& expert) {
+    clear();
+    observations.insert(observations.end(), o.begin(), o.end());
+    push_action(expert_actions, expert);
+  }
+  /// a_t, r_t, d_t, then o_{t+1} and μ(s_{t+1}).
+  void record(const typename ActionSpaceT::Action& a, double r, bool terminal,
+              const typename ObservationSpaceT::Observation& next, const typename ActionSpaceT::Action& expert) {
+    push_action(actions, a);
+    rewards.push_back(static_cast<float>(r));
+    terminated.push_back(terminal ? 1 : 0);
+    observations.insert(observations.end(), next.begin(), next.end());
+    push_action(expert_actions, expert);
+    return_ += r;
+  }
+  std::size_t bytes() const {
+    return observations.size() * sizeof(ObsScalar) + (expert_actions.size() + actions.size()) * sizeof(StoredAction) +
+           rewards.size() * sizeof(float) + terminated.size();
+  }
+
+ private:
+  static void push_action(std::vector<StoredAction>& v, const typename ActionSpaceT::Action& a) {
+    if constexpr (ActionSpaceT::is_discrete) v.push_back(static_cast<std::int32_t>(a));
+    else v.insert(v.end(), a.begin(), a.end());
+  }
+};
+
+template <class ObservationSpaceT, class ActionSpaceT>
+class EpisodeReplay {
+ public:
+  using EpisodeT = Episode<ObservationSpaceT, ActionSpaceT>;
+  static constexpr int obs_size = ObservationSpaceT::size;
+  static constexpr int action_dim = ActionSpaceT::size;
+
+  explicit EpisodeReplay(long capacity_transitions = 1'000'000) : capacity_(capacity_transitions) {
+    require(capacity_transitions >= 1, "replay capacity", capacity_transitions, "must be >= 1 transition");
+  }
+
+  /// Adds a whole episode (≥ 1 transition); evicts the oldest episodes while over capacity (the newest
+  /// episode always stays).
+  void add(EpisodeT episode) {
+    require(episode.transitions() >= 1, "episode length", episode.transitions(), "must be >= 1 transition");
+    require(static_cast<int>(episode.observations.size()) == (episode.transitions() + 1) * obs_size,
+            "episode observations", episode.observations.size(), "must hold T + 1 observations");
+    transitions_ += episode.transitions();
+    bytes_ += episode.bytes();
+    episodes_.push_back(std::move(episode));
+    while (transitions_ > capacity_ && episodes_.size() > 1) {
+      transitions_ -= episodes_.front().transitions();
+      bytes_ -= episodes_.front().bytes();
+      episodes_.pop_front();
+    }
+  }
+
+  std::size_t episodes() const { return episodes_.size(); }
+  long transitions() const { return transitions_; }
+  long capacity() const { return capacity_; }
+  const EpisodeT& episode(std::size_t i) const { return episodes_[i]; }
+  /// Bytes of episode data per stored transition (observations once, compact types).
+  double bytes_per_transition() const { return transitions_ ? static_cast<double>(bytes_) / transitions_ : 0.0; }
+
+  /// B episodes uniformly with replacement, packed into `out`.
+  template <class S>
+  void sample(int batch_episodes, Rng& rng, EpisodeBatch<S>& out) {
+    require(!episodes_.empty(), "replay episodes", 0, "cannot sample from an empty buffer");
+    require(batch_episodes >= 1, "batch episodes", batch_episodes, "must be >= 1");
+    picks_.resize(static_cast<std::size_t>(batch_episodes));
+    for (auto& p : picks_) p = static_cast<std::size_t>(rng.below(episodes_.size()));
+    pack(out);
+  }
+
+  /// Packs the given episodes (by index) into `out`: used by sample() and by tests.
+  template <class S>
+  void pack_episodes(const std::vector<std::size_t>& indices, EpisodeBatch<S>& out) {
+    picks_ = indices;
+    pack(out);
+  }
+
+ private:
+  template <class S>
+  void pack(EpisodeBatch<S>& out) {
+    const int B = static_cast<int>(picks_.size());
+    lengths_.resize(picks_.size());
+    for (int i = 0; i < B; ++i) lengths_[static_cast<std::size_t>(i)] = episodes_[picks_[static_cast<std::size_t>(i)]].transitions() + 1;
+    out.layout.assign(lengths_);
+    const int n_obs = out.layout.total(), n_trans = n_obs - B;
+    out.observation_slots = n_obs;
+    out.transitions = n_trans;
+    nn::reserve_cols(out.observations, obs_size, n_obs);
+    nn::reserve_cols(out.previous_actions, action_dim, n_obs);
+    nn::reserve_cols(out.expert_actions, action_dim, n_obs);
+    nn::reserve_cols(out.actions, action_dim, n_trans);
+    nn::reserve_cols(out.rewards, 1, n_trans);
+    nn::reserve_cols(out.terminals, 1, n_trans);
+    out.now.resize(static_cast<std::size_t>(n_trans));
+    if constexpr (ActionSpaceT::is_discrete) {
+      out.expert_index.resize(static_cast<std::size_t>(n_obs));
+      out.action_index.resize(static_cast<std::size_t>(n_trans));
+    }
+    for (int r = 0; r < B; ++r) {
+      const EpisodeT& e = episodes_[picks_[static_cast<std::size_t>(out.layout.original(r))]];
+      const int T = e.transitions();
+      for (int k = 0; k <= T; ++k) {
+        const int col = out.layout.column(k, r);
+        for (int j = 0; j < obs_size; ++j)
+          out.observations(j, col) = static_cast<S>(e.observations[static_cast<std::size_t>(k * obs_size + j)]);
+        set_action(out.expert_actions, col, e.expert_actions, k);
+        if constexpr (ActionSpaceT::is_discrete) out.expert_index[static_cast<std::size_t>(col)] = e.expert_actions[static_cast<std::size_t>(k)];
+        if (k == 0) out.previous_actions.col(col).setZero();
+        else set_action(out.previous_actions, col, e.actions, k - 1);
+      }
+      for (int t = 0; t < T; ++t) {
+        const int c = out.layout.column(t + 1, r) - B;
+        out.now[static_cast<std::size_t>(c)] = out.layout.column(t, r);
+        set_action(out.actions, c, e.actions, t);
+        if constexpr (ActionSpaceT::is_discrete) out.action_index[static_cast<std::size_t>(c)] = e.actions[static_cast<std::size_t>(t)];
+        out.rewards(0, c) = static_cast<S>(e.rewards[static_cast<std::size_t>(t)]);
+        out.terminals(0, c) = static_cast<S>(e.terminated[static_cast<std::size_t>(t)]);
+      }
+    }
+  }
+
+  template <class S, class Stored>
+  static void set_action(nn::Matrix<S>& m, int col, const std::vector<Stored>& v, int k) {
+    if constexpr (ActionSpaceT::is_discrete) {
+      m.col(col).setZero();
+      m(v[static_cast<std::size_t>(k)], col) = S(1);
+    } else {
+      for (int j = 0; j < action_dim; ++j) m(j, col) = static_cast<S>(v[static_cast<std::size_t>(k * action_dim + j)]);
+    }
+  }
+
+  long capacity_;
+  long transitions_ = 0;
+  std::size_t bytes_ = 0;
+  std::deque<EpisodeT> episodes_;
+  std::vector<std::size_t> picks_;
+  std::vector<int> lengths_;
+};
+
+}  // namespace cosil

@@ -1,0 +1,331 @@
+// cosil/train/trainer.hpp — the training loop of the reference schedule (algorithms.md §3.5–§3.8).
+//
+//   warm-up: uniform-random episodes while env_steps < n_init·L_max, then floor(ρ·env_steps) updates;
+//   then, until env_steps ≥ N_total: one episode with the stochastic policy; refresh the α schedules;
+//   ceil(ρ·T_e) updates, each on a fresh batch of B whole episodes; evaluate when due; checkpoint when due.
+// The expert is queried at every observation of every episode, the last one included [D1], also in the
+// warm-up. Evaluation plays K deterministic episodes on a separate environment seeded with seed + 1.
+//
+// Outputs in the run folder, each written atomically (temporary file, then rename):
+//   progress.csv  one row per evaluation (columns in `progress_header`)
+//   summary.json  configuration, seed, final and best evaluation, wall time, updates/s, version, flags
+//   policy.cosil  the actor's parameters (deployable); checkpoint.cosil  actor, critics, target, log α
+// A progress line goes to the terminal when stderr is one. SIGINT (Ctrl-C) ends the run cleanly: the
+// current episode is dropped, the results so far and a final checkpoint are written.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "cosil/core/concepts.hpp"
+#include "cosil/core/version.hpp"
+#include "cosil/nn/parallel.hpp"
+#include "cosil/nn/serialize.hpp"
+#include "cosil/replay/episode_replay.hpp"
+
+#ifndef COSIL_BUILD_FLAGS
+#define COSIL_BUILD_FLAGS "unknown"
+#endif
+
+namespace cosil {
+
+struct TrainConfig {
+  int warmup_episodes = 5;        ///< n_init: uniform-random episodes (counted in L_max steps)
+  int iterations = 1000;          ///< n_iter: one episode each
+  long env_steps = 0;             ///< N_total; 0 = L_max·(n_init + n_iter) (§3.6)
+  double updates_per_step = 1.0;  ///< ρ
+  int batch_episodes = 32;        ///< B
+  long replay_capacity = 1'000'000;  ///< in transitions
+  int eval_interval = 5;          ///< evaluate every this many iterations (§3.7)
+  int eval_episodes = 20;         ///< K deterministic episodes
+  int checkpoint_interval = 100;  ///< iterations
+  std::uint64_t seed = 0;
+  std::filesystem::path out;      ///< run folder ("" = write nothing)
+  bool progress_line = true;      ///< on the terminal, if stderr is one
+
+  void validate() const {
+    require(warmup_episodes >= 0, "warmup_episodes", warmup_episodes, "must be >= 0");
+    require(iterations >= 0, "iterations", iterations, "must be >= 0");
+    require(env_steps >= 0, "env_steps", env_steps, "must be >= 0");
+    require(std::isfinite(updates_per_step) && updates_per_step > 0, "updates_per_step", updates_per_step, "must be > 0");
+    require(batch_episodes >= 1, "batch_episodes", batch_episodes, "must be >= 1");
+    require(replay_capacity >= 1, "replay_capacity", replay_capacity, "must be >= 1");
+    require(eval_interval >= 1, "eval_interval", eval_interval, "must be >= 1");
+    require(eval_episodes >= 1, "eval_episodes", eval_episodes, "must be >= 1");
+    require(checkpoint_interval >= 1, "checkpoint_interval", checkpoint_interval, "must be >= 1");
+  }
+};
+
+struct Evaluation {
+  long env_steps = 0;
+  long episodes = 0;
+  long updates = 0;
+  double wall_seconds = 0;
+  double mean_return = 0, success_rate = 0, mean_length = 0;
+  double alpha = 0, regulariser = 0, critic_loss = 0, actor_loss = 0;
+};
+
+struct TrainResult {
+  std::vector<Evaluation> evaluations;
+  Evaluation final_eval, best_eval;
+  long env_steps = 0, episodes = 0, updates = 0;
+  double wall_seconds = 0;
+  bool interrupted = false;
+};
+
+namespace detail {
+inline std::atomic<bool>& interrupt_flag() {
+  static std::atomic<bool> flag{false};
+  return flag;
+}
+extern "C" inline void cosil_on_sigint(int) { interrupt_flag().store(true); }
+
+inline std::string format_double(double v) {
+  if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+}  // namespace detail
+
+/// Deterministic evaluation: K episodes of `learner`'s deterministic policy on `env` (§3.7).
+template <class LearnerT, PrivilegedEnv E>
+Evaluation evaluate(LearnerT& learner, E& env, int episodes, Rng& rng) {
+  Evaluation ev;
+  for (int i = 0; i < episodes; ++i) {
+    auto state = learner.initial_state();
+    auto obs = env.reset(rng);
+    double ret = 0;
+    int steps = 0;
+    Step<observation_t<E>> st{};
+    do {
+      st = env.step(learner.act(state, obs, true, rng));
+      ret += st.reward;
+      obs = st.observation;
+      ++steps;
+    } while (!st.done() && steps < env.episode_limit());
+    ev.mean_return += ret / episodes;
+    ev.success_rate += (st.success ? 1.0 : 0.0) / episodes;
+    ev.mean_length += static_cast<double>(steps) / episodes;
+  }
+  return ev;
+}
+
+template <class LearnerT, PrivilegedEnv E, class X>
+  requires Expert<X, E>
+class Trainer {
+ public:
+  using ReplayT = EpisodeReplay<observation_space_t<E>, action_space_t<E>>;
+  using EpisodeT = typename ReplayT::EpisodeT;
+
+  /// `describe` writes the run's configuration into summary.json (a JSON object's members).
+  Trainer(LearnerT& learner, E& env, E& eval_env, X expert, TrainConfig config, std::string describe_json = "")
+      : learner_(learner), env_(env), eval_env_(eval_env), expert_(std::move(expert)), config_(std::move(config)),
+        describe_(std::move(describe_json)), replay_(config_.replay_capacity), rng_(config_.seed),
+        eval_rng_(config_.seed + 1) {
+    config_.validate();
+    limit_ = env_.episode_limit();
+    require(limit_ >= 1, "episode_limit", limit_, "must be >= 1");
+    total_ = config_.env_steps > 0 ? config_.env_steps
+                                   : static_cast<long>(limit_) * (config_.warmup_episodes + config_.iterations);
+    learner_.reserve(config_.batch_episodes * (limit_ + 1));
+  }
+
+  long total_env_steps() const { return total_; }
+  const ReplayT& replay() const { return replay_; }
+
+  TrainResult run() {
+    namespace fs = std::filesystem;
+    if (!config_.out.empty()) fs::create_directories(config_.out);
+    auto& stop = detail::interrupt_flag();
+    stop.store(false);
+    auto previous = std::signal(SIGINT, detail::cosil_on_sigint);
+    start_ = now();
+    terminal_ = config_.progress_line && ::isatty(STDERR_FILENO);
+
+    // warm-up: uniform-random episodes, then one burst of updates
+    while (env_steps_ < static_cast<long>(config_.warmup_episodes) * limit_ && env_steps_ < total_ && !stop.load()) collect(true);
+    if (!stop.load()) run_updates(static_cast<long>(std::floor(static_cast<double>(env_steps_) * config_.updates_per_step)));
+    maybe_evaluate();
+    long iteration = 0;
+    while (env_steps_ < total_ && !stop.load()) {
+      const int length = collect(false);
+      if (stop.load()) break;
+      learner_.set_progress(env_steps_, total_);
+      run_updates(std::max(1L, static_cast<long>(std::ceil(config_.updates_per_step * length))));
+      ++iteration;
+      maybe_evaluate();
+      if (iteration % config_.checkpoint_interval == 0 && env_steps_ * 20 > total_) checkpoint();
+    }
+    result_.interrupted = stop.load();
+    if (result_.evaluations.empty() || result_.evaluations.back().env_steps != env_steps_) evaluate_now();
+    result_.env_steps = env_steps_;
+    result_.episodes = episodes_;
+    result_.updates = updates_;
+    result_.wall_seconds = now() - start_;
+    checkpoint();
+    write_summary();
+    if (terminal_) std::fprintf(stderr, "\n");
+    std::signal(SIGINT, previous);
+    return result_;
+  }
+
+ private:
+  static double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+  /// One episode (uniform-random or the stochastic policy), stored whole; returns its length.
+  int collect(bool random) {
+    auto obs = env_.reset(rng_);
+    episode_.begin(obs, expert_(env_.state()));
+    auto state = learner_.initial_state();
+    int steps = 0;
+    Step<observation_t<E>> st{};
+    do {
+      const auto a = random ? action_space_t<E>::sample(rng_) : learner_.act(state, obs, false, rng_);
+      st = env_.step(a);
+      ++steps;
+      episode_.record(a, st.reward, st.terminated, st.observation, expert_(env_.state()));
+      obs = st.observation;
+    } while (!st.done() && steps < limit_ && !detail::interrupt_flag().load());
+    if (detail::interrupt_flag().load() && !st.done() && steps < limit_) return steps;  // dropped
+    episode_.success = st.success;
+    replay_.add(episode_);
+    env_steps_ += steps;
+    ++episodes_;
+    return steps;
+  }
+
+  void run_updates(long count) {
+    for (long u = 0; u < count && !detail::interrupt_flag().load(); ++u) {
+      replay_.sample(config_.batch_episodes, rng_, batch_);
+      const UpdateStats s = learner_.update(batch_);
+      sums_[0] += s.critic_loss;
+      sums_[1] += s.actor_loss;
+      sums_[2] += s.regulariser;
+      ++sum_count_;
+      ++updates_;
+      if (terminal_ && (updates_ % 20 == 0)) progress_line();
+    }
+  }
+
+  void maybe_evaluate() {
+    const long i = env_steps_ / limit_;
+    if (i != last_eval_iteration_ && i % config_.eval_interval == 0) evaluate_now();
+  }
+
+  void evaluate_now() {
+    last_eval_iteration_ = env_steps_ / limit_;
+    Evaluation ev = evaluate(learner_, eval_env_, config_.eval_episodes, eval_rng_);
+    ev.env_steps = env_steps_;
+    ev.episodes = episodes_;
+    ev.updates = updates_;
+    ev.wall_seconds = now() - start_;
+    ev.alpha = learner_.alpha();
+    const double n = sum_count_ ? static_cast<double>(sum_count_) : std::nan("");
+    ev.critic_loss = sums_[0] / n;
+    ev.actor_loss = sums_[1] / n;
+    ev.regulariser = sums_[2] / n;
+    sums_[0] = sums_[1] = sums_[2] = 0;
+    sum_count_ = 0;
+    result_.evaluations.push_back(ev);
+    result_.final_eval = ev;
+    if (result_.evaluations.size() == 1 || ev.success_rate > result_.best_eval.success_rate ||
+        (ev.success_rate == result_.best_eval.success_rate && ev.mean_return > result_.best_eval.mean_return))
+      result_.best_eval = ev;
+    write_progress();
+    if (terminal_) progress_line();
+  }
+
+  static constexpr const char* stat_name() { return LearnerT::is_cosil ? "divergence" : "entropy"; }
+
+  std::string progress_header() const {
+    return std::string("env_step,episodes,updates,wall_s,eval_return,eval_success,eval_length,alpha,") + stat_name() +
+           ",critic_loss,actor_loss";
+  }
+
+  void write_progress() const {
+    if (config_.out.empty()) return;
+    std::ostringstream csv;
+    csv << progress_header() << "\n";
+    for (const auto& e : result_.evaluations) {
+      // SAC's statistic is reported as the entropy ⟨H⟩ = −⟨log π⟩
+      const double stat = LearnerT::is_cosil ? e.regulariser : -e.regulariser;
+      csv << e.env_steps << ',' << e.episodes << ',' << e.updates << ',' << detail::format_double(e.wall_seconds) << ','
+          << detail::format_double(e.mean_return) << ',' << detail::format_double(e.success_rate) << ','
+          << detail::format_double(e.mean_length) << ',' << detail::format_double(e.alpha) << ','
+          << detail::format_double(stat) << ',' << detail::format_double(e.critic_loss) << ','
+          << detail::format_double(e.actor_loss) << '\n';
+    }
+    const std::string text = csv.str();
+    nn::io::write_atomically(config_.out / "progress.csv", std::vector<unsigned char>(text.begin(), text.end()));
+  }
+
+  static std::string eval_json(const Evaluation& e) {
+    std::ostringstream j;
+    j << "{\"env_step\": " << e.env_steps << ", \"return\": " << detail::format_double(e.mean_return)
+      << ", \"success\": " << detail::format_double(e.success_rate) << ", \"length\": " << detail::format_double(e.mean_length) << "}";
+    return j.str();
+  }
+
+  void write_summary() const {
+    if (config_.out.empty()) return;
+    std::ostringstream j;
+    const double wall = result_.wall_seconds;
+    j << "{\n  \"cosil_version\": \"" << version << "\",\n  \"build_flags\": \"" << COSIL_BUILD_FLAGS << "\",\n";
+    if (!describe_.empty()) j << "  " << describe_ << ",\n";
+    j << "  \"seed\": " << config_.seed << ",\n  \"threads\": " << nn::num_threads() << ",\n  \"env_steps_budget\": " << total_
+      << ",\n  \"env_steps\": " << result_.env_steps << ",\n  \"episodes\": " << result_.episodes << ",\n  \"updates\": " << result_.updates
+      << ",\n  \"wall_seconds\": " << detail::format_double(wall)
+      << ",\n  \"updates_per_second\": " << detail::format_double(wall > 0 ? result_.updates / wall : 0.0)
+      << ",\n  \"env_steps_per_second\": " << detail::format_double(wall > 0 ? result_.env_steps / wall : 0.0)
+      << ",\n  \"replay_bytes_per_transition\": " << detail::format_double(replay_.bytes_per_transition())
+      << ",\n  \"interrupted\": " << (result_.interrupted ? "true" : "false")
+      << ",\n  \"final_eval\": " << eval_json(result_.final_eval) << ",\n  \"best_eval\": " << eval_json(result_.best_eval) << "\n}\n";
+    const std::string text = j.str();
+    nn::io::write_atomically(config_.out / "summary.json", std::vector<unsigned char>(text.begin(), text.end()));
+  }
+
+  void checkpoint() const {
+    if (config_.out.empty()) return;
+    learner_.save_policy(config_.out / "policy.cosil");
+    learner_.save_checkpoint(config_.out / "checkpoint.cosil");
+  }
+
+  void progress_line() const {
+    const double wall = now() - start_;
+    const double sps = wall > 0 ? env_steps_ / wall : 0, ups = wall > 0 ? updates_ / wall : 0;
+    const double eta = sps > 0 ? (total_ - env_steps_) / sps : 0;
+    const auto& e = result_.final_eval;
+    std::fprintf(stderr, "\r  %ld/%ld env steps  %.0f steps/s  %.1f updates/s  ETA %.0fs  | eval return %.3f success %.2f  alpha %.3g   ",
+                 env_steps_, total_, sps, ups, eta, e.mean_return, e.success_rate, learner_.alpha());
+    std::fflush(stderr);
+  }
+
+  LearnerT& learner_;
+  E& env_;
+  E& eval_env_;
+  X expert_;
+  TrainConfig config_;
+  std::string describe_;
+  ReplayT replay_;
+  Rng rng_, eval_rng_;
+  EpisodeT episode_;
+  EpisodeBatch<typename LearnerT::Scalar> batch_;
+  TrainResult result_;
+  long env_steps_ = 0, episodes_ = 0, updates_ = 0, total_ = 0, last_eval_iteration_ = -1;
+  int limit_ = 1;
+  double start_ = 0, sums_[3] = {0, 0, 0};
+  long sum_count_ = 0;
+  bool terminal_ = false;
+};
+
+}  // namespace cosil
