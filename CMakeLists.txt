@@ -27,6 +27,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES AND COSIL_IS_TOP_LEVEL
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
@@ -46,7 +47,10 @@ include(cmake/CosilAdapters.cmake)
 # ---- flags for cosil's own programs (never exported) ---------------------------------------------------
 add_library(cosil_program_flags INTERFACE)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(cosil_program_flags INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${COSIL_WERROR}>:-Werror>)
+  target_compile_options(cosil_program_flags INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${COSIL_WERROR}>:-Werror>
+    # GCC 12 reports false positives inside its own headers: -Wrestrict in std::string's operator+ (GCC bug
+    # 105651) and -Wmaybe-uninitialized in the AVX-512 intrinsics that Eigen uses under -march=native
+    $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict -Wno-maybe-uninitialized>)
 endif()
 add_library(cosil_native_flags INTERFACE)
 if(COSIL_NATIVE)
@@ -74,7 +78,6 @@ endif()
 
 # ---- install and export (find_package(cosil CONFIG)) -------------------------------------------------
 if(COSIL_INSTALL)
-  include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
   set(COSIL_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/cosil)  # header-only: architecture independent
   install(DIRECTORY include/cosil DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

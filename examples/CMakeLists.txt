@@ -5,3 +5,15 @@ function(cosil_add_program name)
 endfunction()
 
 cosil_add_program(example_custom_env custom_env.cpp)
+
+# The cosil program: train and evaluate on the paper's domains.
+cosil_add_program(cosil_cli cosil/main.cpp cosil/domain_car_flag.cpp cosil/domain_minigrid.cpp)
+set_target_properties(cosil_cli PROPERTIES OUTPUT_NAME cosil)
+if(COSIL_INSTALL)
+  install(TARGETS cosil_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+# One short program per domain showing the compile-time composition (using Agent = cosil::Learner<...>).
+cosil_add_program(example_car_flag car_flag.cpp)
+cosil_add_program(example_minigrid_memory minigrid_memory.cpp)
+cosil_add_program(example_minigrid_crossing minigrid_crossing.cpp)

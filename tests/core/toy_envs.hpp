@@ -31,23 +31,24 @@ struct CueEnv {
 
 inline int cue_expert(const int& cue) { return cue; }
 
-/// A 1-D point that must reach a hidden side; continuous action in [-1, 1].
+/// A 1-D point must reach one side, x·goal ≥ 0.5; the side is shown at t = 0 only ([x, cue]), so a policy
+/// must remember it. Continuous action in [-1, 1], 0.1 per step; 20 steps.
 struct HiddenGoalEnv {
   using ActionSpace = Box<1>;
-  using ObservationSpace = cosil::ObservationSpace<float, 1>;
+  using ObservationSpace = cosil::ObservationSpace<float, 2>;
   using State = std::array<float, 2>;  // position, goal side
 
   ObservationSpace::Observation reset(Rng& rng) {
     x_ = 0.0f;
     goal_ = rng.below(2) ? 1.0f : -1.0f;
     t_ = 0;
-    return {x_};
+    return {x_, goal_};
   }
   Step<ObservationSpace::Observation> step(const ActionSpace::Action& a) {
     x_ += 0.1f * ActionSpace::clip(a)[0];
     ++t_;
-    const bool reached = x_ * goal_ >= 0.5f;
-    return {{x_}, reached ? 1.0 : -0.01, reached, !reached && t_ >= 20, reached};
+    const bool reached = x_ * goal_ >= 0.5f, wrong = x_ * goal_ <= -0.5f;
+    return {{x_, 0.0f}, reached ? 1.0 : wrong ? -1.0 : -0.01, reached || wrong, !reached && !wrong && t_ >= 20, reached};
   }
   int episode_limit() const { return 20; }
   State state() const { return {x_, goal_}; }
