@@ -111,6 +111,7 @@ int run(const Options& opt, const std::string& memory_name) {
   for (int i = 0; i < warmup; ++i) model.step(batches[static_cast<std::size_t>(i)]);
   std::vector<double> total, forward;
   double flops = 0, valid = 0;
+  nn::madd_counter().store(0);
   const CpuSample c0 = CpuSample::take();
   const double start = now_seconds();
   for (int i = warmup; i < warmup + iters; ++i) {
@@ -124,6 +125,7 @@ int run(const Options& opt, const std::string& memory_name) {
   const double wall = now_seconds() - start;
   const CpuSample c1 = CpuSample::take();
   flops /= iters;
+  const double counted = 2.0 * static_cast<double>(nn::madd_counter().load()) / iters;
   const double med = median(total);
   JsonLine j;
   j.field("bench", "sequence").field("memory", memory_name).field("threads", threads).field("T", T).field("B", B)
@@ -131,7 +133,7 @@ int run(const Options& opt, const std::string& memory_name) {
       .field("mean_valid_length", valid / iters).field("warmup", warmup).field("iters", iters)
       .field("ms_per_iter", 1e3 * med).field("ms_min", 1e3 * *std::min_element(total.begin(), total.end()))
       .field("ms_max", 1e3 * *std::max_element(total.begin(), total.end())).field("ms_fwd_median", 1e3 * median(forward))
-      .field("gemm_flops", flops).field("gemm_gflops_per_s", flops / med / 1e9)
+      .field("gemm_flops", counted).field("analytic_gemm_flops", flops).field("gemm_gflops_per_s", counted / med / 1e9)
       .field("other_load", other_load(c0, c1, wall)).field("build_flags", COSIL_BUILD_FLAGS);
   std::printf("%s\n", j.str().c_str());
   return 0;

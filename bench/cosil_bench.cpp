@@ -11,6 +11,7 @@
 namespace cosil::bench {
 int sequence_main(int argc, char** argv);
 int peak_main(int argc, char** argv);
+int update_main(int argc, char** argv);
 }
 
 int main(int argc, char** argv) {
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
       "usage: cosil-bench <command> [options]   (cosil-bench <command> --help for its options)\n"
       "commands:\n"
       "  sequence   forward + backward of the recurrent memory model (vs torch_sequence_model.py)\n"
+      "  update     one full COSIL / recurrent-SAC update (vs torch_cosil_update.py)\n"
       "  peak       the machine's measured float FMA throughput\n";
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
     std::printf("%s", usage);
@@ -27,6 +29,7 @@ int main(int argc, char** argv) {
     const std::string command = argv[1];
     if (command == "sequence") return cosil::bench::sequence_main(argc, argv);
     if (command == "peak") return cosil::bench::peak_main(argc, argv);
+    if (command == "update") return cosil::bench::update_main(argc, argv);
     std::fprintf(stderr, "cosil-bench: unknown command '%s'\n%s", argv[1], usage);
     return 2;
   } catch (const std::exception& e) {

@@ -51,5 +51,5 @@ cosil_add_test(test_nn nn/test_fixtures.cpp nn/test_gradcheck.cpp nn/test_serial
 cosil_add_test(test_memory memory/test_packed.cpp)
 cosil_add_test(test_replay replay/test_episode_replay.cpp)
 cosil_add_test(test_envs envs/test_car_flag.cpp envs/test_minigrid.cpp)
-cosil_add_test(test_learner learner/test_learner.cpp)
+cosil_add_test(test_learner learner/test_learner.cpp learner/test_update_reference.cpp)
 cosil_add_test(test_alloc alloc/test_no_allocation.cpp)

@@ -3,7 +3,11 @@
 //   cosil train --domain car-flag --method cosil --seed 0 --out runs/car-flag-cosil-0
 //   cosil eval --run runs/car-flag-cosil-0
 //   cosil domains
+#include <cmath>
 #include <csignal>
+#include <cstdint>
+#include <fstream>
+#include <sstream>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -140,6 +144,108 @@ int eval(int argc, char** argv) {
   return d.eval(kv, dir, episodes, seed);
 }
 
+// progress.csv of one run: the header and the rows as numbers
+struct Progress {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+  int column(const std::string& name, const std::string& file) const {
+    for (std::size_t i = 0; i < columns.size(); ++i)
+      if (columns[i] == name) return static_cast<int>(i);
+    throw IoError(file + ": no column '" + name + "'");
+  }
+};
+
+Progress read_progress(const std::filesystem::path& dir) {
+  const auto file = (dir / "progress.csv").string();
+  std::ifstream in(file);
+  if (!in) throw IoError("cannot read " + file + " (is " + dir.string() + " a run folder?)");
+  Progress p;
+  std::string line;
+  if (!std::getline(in, line)) throw IoError(file + ": empty");
+  std::stringstream header(line);
+  for (std::string c; std::getline(header, c, ',');) p.columns.push_back(c);
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::stringstream fields(line);
+    for (std::string f; std::getline(fields, f, ',');) row.push_back(std::strtod(f.c_str(), nullptr));
+    if (row.size() != p.columns.size()) throw IoError(file + ": a row has " + std::to_string(row.size()) + " fields, the header " + std::to_string(p.columns.size()));
+    p.rows.push_back(row);
+  }
+  if (p.rows.empty()) throw IoError(file + ": no evaluation rows");
+  return p;
+}
+
+std::pair<double, double> mean_std(const std::vector<double>& v) {
+  double m = 0, s = 0;
+  for (double x : v) m += x / static_cast<double>(v.size());
+  for (double x : v) s += (x - m) * (x - m);
+  return {m, v.size() > 1 ? std::sqrt(s / static_cast<double>(v.size() - 1)) : 0.0};
+}
+
+int summarize(int argc, char** argv) {
+  std::vector<std::filesystem::path> runs;
+  std::string curve;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::printf(
+          "usage: cosil summarize RUN_DIR... [--curve FILE.csv]\n"
+          "Prints each run's final evaluation and the mean and sample standard deviation over the runs (e.g. the\n"
+          "four seeds of one configuration). --curve writes the learning curve: per evaluation index, the mean\n"
+          "env step and the mean and standard deviation of the return and the success rate over the runs.\n");
+      return 0;
+    }
+    if (a == "--curve") {
+      if (i + 1 >= argc) throw Error("option --curve needs a file name");
+      curve = argv[++i];
+    } else if (a.rfind("--", 0) == 0) {
+      throw Error("unknown option " + a);
+    } else {
+      runs.emplace_back(a);
+    }
+  }
+  if (runs.empty()) throw Error("summarize needs at least one run folder");
+  std::vector<Progress> all;
+  std::vector<double> success, ret;
+  std::size_t shortest = SIZE_MAX;
+  for (const auto& r : runs) {
+    all.push_back(read_progress(r));
+    const auto& p = all.back();
+    const auto& last = p.rows.back();
+    const int s = p.column("eval_success", r.string()), v = p.column("eval_return", r.string()), e = p.column("env_step", r.string());
+    success.push_back(last[static_cast<std::size_t>(s)]);
+    ret.push_back(last[static_cast<std::size_t>(v)]);
+    shortest = std::min(shortest, p.rows.size());
+    std::printf("%-40s env steps %8.0f  success %.3f  return %8.3f\n", r.string().c_str(), last[static_cast<std::size_t>(e)],
+                success.back(), ret.back());
+  }
+  const auto [sm, ss] = mean_std(success);
+  const auto [rm, rs] = mean_std(ret);
+  std::printf("%zu runs: final success %.3f +- %.3f, final return %.3f +- %.3f (mean +- sample std)\n", runs.size(), sm, ss, rm, rs);
+  if (!curve.empty()) {
+    std::ostringstream out;
+    out << "eval_index,env_step,return_mean,return_std,success_mean,success_std,runs\n";
+    for (std::size_t k = 0; k < shortest; ++k) {
+      std::vector<double> steps, rets, succ;
+      for (std::size_t i = 0; i < all.size(); ++i) {
+        const auto& row = all[i].rows[k];
+        steps.push_back(row[static_cast<std::size_t>(all[i].column("env_step", ""))]);
+        rets.push_back(row[static_cast<std::size_t>(all[i].column("eval_return", ""))]);
+        succ.push_back(row[static_cast<std::size_t>(all[i].column("eval_success", ""))]);
+      }
+      const auto [st, ignored] = mean_std(steps);
+      (void)ignored;
+      const auto [a, b] = mean_std(rets);
+      const auto [c, d] = mean_std(succ);
+      out << k << ',' << st << ',' << a << ',' << b << ',' << c << ',' << d << ',' << all.size() << '\n';
+    }
+    const std::string text = out.str();
+    nn::io::write_atomically(curve, std::vector<unsigned char>(text.begin(), text.end()));
+    std::printf("learning curve: %s (%zu evaluations)\n", curve.c_str(), shortest);
+  }
+  return 0;
+}
+
 int domains() {
   for (const auto& e : registry())
     std::printf("%-18s %s\n%-18s defaults: %d iterations, %.2g updates/step, gamma %.2g, lr %.2g, alpha lr %.2g, D-bar %.2g, %d eval episodes every %d iterations\n",
@@ -158,6 +264,7 @@ int main(int argc, char** argv) {
       "commands:\n"
       "  train     train an agent on a domain (COSIL or recurrent SAC)\n"
       "  eval      evaluate a saved run's policy\n"
+      "  summarize final results (mean +- std over runs) and learning curves\n"
       "  domains   list the domains and their defaults\n";
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     std::printf("%s", usage);
@@ -168,6 +275,7 @@ int main(int argc, char** argv) {
     if (command == "train") return cosil::app::train(argc, argv);
     if (command == "eval") return cosil::app::eval(argc, argv);
     if (command == "domains") return cosil::app::domains();
+    if (command == "summarize") return cosil::app::summarize(argc, argv);
     std::fprintf(stderr, "cosil: unknown command '%s'\n%s", argv[1], usage);
     return 2;
   } catch (const cosil::Error& e) {

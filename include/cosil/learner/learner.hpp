@@ -136,7 +136,16 @@ class Learner {
     }
   }
 
-  UpdateStats update(const EpisodeBatch<S>& b) {
+  /// Sets α (and ℓ_α = log α): to resume a run or to start from another temperature.
+  void set_alpha(double alpha) {
+    require(std::isfinite(alpha) && alpha > 0, "alpha", alpha, "must be > 0");
+    log_alpha_.value(0, 0) = static_cast<S>(std::log(alpha));
+    alpha_ = std::exp(static_cast<double>(log_alpha_.value(0, 0)));
+  }
+
+  /// One gradient update on a batch. `noise` (|A| × N_obs, continuous actions only) supplies the
+  /// reparameterisation noise ε of the actor pass instead of drawing it (reference checks).
+  UpdateStats update(const EpisodeBatch<S>& b, const nn::Matrix<S>* noise = nullptr) {
     const int n1 = b.observation_slots, n0 = b.transitions, B = b.episodes();
     require(n0 >= 1, "batch transitions", n0, "must be >= 1");
     require(b.observations.rows() == shape_.size, "batch observation size", b.observations.rows(),
@@ -150,7 +159,7 @@ class Learner {
 
     // 1. one actor pass over every observation slot
     actor_.forward(b.layout, prev, obs, actor_ws_);
-    policy_forward(n1, cap);
+    policy_forward(n1, cap, noise);
     nn::reserve_cols(regulariser_, 1, cap);
     for (int k = 0; k < n1; ++k) regulariser_(0, k) = regulariser_at(b, k);
 
@@ -319,13 +328,20 @@ class Learner {
     return all;
   }
 
-  void policy_forward(int n1, int cap) {
+  void policy_forward(int n1, int cap, const nn::Matrix<S>* noise) {
     const auto out = actor_.output(actor_ws_);
     if constexpr (discrete) {
+      (void)noise;
       categorical_.forward(out);
     } else {
       gaussian_.reserve(action_dim, cap);
-      gaussian_.sample_noise(action_dim, n1, rng_);
+      if (noise != nullptr) {
+        require(noise->rows() == action_dim && noise->cols() >= n1, "update noise columns", noise->cols(),
+                "must cover every observation slot of the batch");
+        gaussian_.epsilon.leftCols(n1) = noise->leftCols(n1);
+      } else {
+        gaussian_.sample_noise(action_dim, n1, rng_);
+      }
       gaussian_.forward(out.topRows(action_dim), out.bottomRows(action_dim));
     }
   }

@@ -9,12 +9,25 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
 
 #include "cosil/nn/parallel.hpp"
 #include "cosil/nn/types.hpp"
 
 namespace cosil::nn {
+
+#ifdef COSIL_COUNT_FLOPS
+/// Multiply-adds performed by gemm() and PackedLhs::multiply (benchmarks define COSIL_COUNT_FLOPS to report
+/// the FLOPs actually performed; off by default, it costs an atomic add per product).
+inline std::atomic<long long>& madd_counter() {
+  static std::atomic<long long> counter{0};
+  return counter;
+}
+#define COSIL_COUNT_MADDS(m, n, k) ::cosil::nn::madd_counter().fetch_add(static_cast<long long>(m) * (n) * (k), std::memory_order_relaxed)
+#else
+#define COSIL_COUNT_MADDS(m, n, k) ((void)0)
+#endif
 
 namespace detail {
 
@@ -89,6 +102,7 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
                                       C.rows(), "x", C.cols()));
   if (beta == S(0)) C.setZero();
   if (m == 0 || n == 0 || k == 0) return;
+  COSIL_COUNT_MADDS(m, n, k);
   const S* a = A.data();
   const S* b = B.data();
   S* c = C.data();
@@ -142,6 +156,7 @@ class PackedLhs {
     if (beta == S(0)) C.setZero();
     const Index n = B.cols();
     if (n == 0 || m_ == 0 || k_ == 0) return;
+    COSIL_COUNT_MADDS(m_, n, k_);
     using Traits = Eigen::internal::gebp_traits<S, S>;
     using RhsMapper = Eigen::internal::const_blas_data_mapper<S, Index, Eigen::ColMajor>;
     using ResMapper = Eigen::internal::blas_data_mapper<S, Index, Eigen::ColMajor, Eigen::Unaligned, 1>;

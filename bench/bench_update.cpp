@@ -1,0 +1,129 @@
+// cosil-bench update: one full update of the spec's architecture (algorithms.md §1.5, §3.1–§3.4), the same
+// computation as ../shared/bench/torch_cosil_update.py with the same flags. The FLOPs are counted as the
+// products run (COSIL_COUNT_FLOPS), i.e. those cosil actually performs: no padded slots.
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "bench_common.hpp"
+#include "cosil/learner/learner.hpp"
+#include "cosil/replay/episode_replay.hpp"
+
+namespace cosil::bench {
+
+namespace {
+
+struct Case {
+  int T;
+  double gamma, lr, alpha_lr, d_bar;
+};
+
+template <class Divergence, class Space, class Obs, class Memory>
+int run_case(const Options& opt, const std::string& name, const Case& c) {
+  const int threads = opt.integer("threads", 1, 256), warmup = opt.integer("warmup", 0, 1000), iters = opt.integer("iters", 1, 100000);
+  const int B = opt.integer("batch", 1, 4096);
+  const int T = opt.str("T") == "case" ? c.T : opt.integer("T", 1, 100000);
+  const std::string lengths = opt.choice("lengths", {"full", "mix"});
+  nn::set_num_threads(threads);
+  LearnerConfig cfg;
+  cfg.gamma = c.gamma;
+  cfg.actor_lr = cfg.critic_lr = c.lr;
+  cfg.alpha_lr = c.alpha_lr;
+  cfg.target_divergence = c.d_bar;
+  using Agent = Learner<Divergence, Space, Memory>;
+  const auto seed = static_cast<std::uint64_t>(opt.integer("seed", 0, 1 << 30));
+  Agent agent = Agent::template for_observations<Obs>(cfg, seed);
+  agent.reserve(B * (T + 1));
+  Rng rng(seed + 1);
+  // synthetic episodes as the PyTorch script draws them: random observations (grid codes for Minigrid),
+  // actions, expert actions and rewards; an episode shorter than T ends with a termination
+  EpisodeReplay<Obs, Space> replay(1L << 40);
+  const int n_batches = warmup + iters;
+  for (int e = 0; e < n_batches * B; ++e) {
+    const int len = lengths == "full" ? T : static_cast<int>(rng.integer(std::max(1, T / 4), T));
+    typename EpisodeReplay<Obs, Space>::EpisodeT ep;
+    auto draw_obs = [&] {
+      typename Obs::Observation o{};
+      for (std::size_t j = 0; j < o.size(); ++j) {
+        if constexpr (std::is_same_v<typename Obs::Scalar, std::uint8_t>) o[j] = static_cast<std::uint8_t>(rng.below(j % 3 == 0 ? 11 : j % 3 == 1 ? 6 : 3));
+        else o[j] = static_cast<float>(rng.normal());
+      }
+      return o;
+    };
+    ep.begin(draw_obs(), Space::sample(rng));
+    for (int t = 0; t < len; ++t) ep.record(Space::sample(rng), rng.normal(), len < T && t == len - 1, draw_obs(), Space::sample(rng));
+    replay.add(std::move(ep));
+  }
+  std::vector<EpisodeBatch<float>> batches(static_cast<std::size_t>(n_batches));
+  for (int i = 0; i < n_batches; ++i) {
+    std::vector<std::size_t> idx;
+    for (int b = 0; b < B; ++b) idx.push_back(static_cast<std::size_t>(i * B + b));
+    replay.pack_episodes(idx, batches[static_cast<std::size_t>(i)]);
+  }
+  for (int i = 0; i < warmup; ++i) agent.update(batches[static_cast<std::size_t>(i)]);
+  std::vector<double> times;
+  double valid = 0;
+  nn::madd_counter().store(0);
+  const CpuSample c0 = CpuSample::take();
+  const double start = now_seconds();
+  for (int i = warmup; i < n_batches; ++i) {
+    const auto& b = batches[static_cast<std::size_t>(i)];
+    const double t0 = now_seconds();
+    agent.update(b);
+    times.push_back(now_seconds() - t0);
+    valid += static_cast<double>(b.transitions) / B;
+  }
+  const double wall = now_seconds() - start;
+  const CpuSample c1 = CpuSample::take();
+  const double flops = 2.0 * static_cast<double>(nn::madd_counter().load()) / iters;
+  const double med = median(times);
+  JsonLine j;
+  j.field("bench", "update").field("case", name).field("method", Divergence::uses_expert ? "cosil" : "sac")
+      .field("memory", Memory::name).field("threads", threads).field("T", T).field("B", B).field("lengths", lengths)
+      .field("mean_valid_length", valid / iters).field("warmup", warmup).field("iters", iters)
+      .field("ms_per_update", 1e3 * med).field("ms_min", 1e3 * *std::min_element(times.begin(), times.end()))
+      .field("ms_max", 1e3 * *std::max_element(times.begin(), times.end())).field("gemm_flops_per_update", flops)
+      .field("gemm_gflops_per_s", flops / med / 1e9).field("other_load", other_load(c0, c1, wall))
+      .field("build_flags", COSIL_BUILD_FLAGS);
+  std::printf("%s\n", j.str().c_str());
+  return 0;
+}
+
+template <class Memory>
+int dispatch(const Options& opt) {
+  const std::string name = opt.choice("case", {"car-flag", "bumps-1d", "lunarlander-p", "minigrid-memory"});
+  const bool cosil = opt.choice("method", {"cosil", "sac"}) == "cosil";
+  using V3 = ObservationSpace<float, 3>;
+  using V5 = ObservationSpace<float, 5>;
+  using Grid = ObservationSpace<std::uint8_t, 7, 7, 3>;
+  if (name == "car-flag") {
+    const Case c{160, 0.9, 1e-3, 1e-3, 1.0};
+    return cosil ? run_case<SquaredDistance, Box<1>, V3, Memory>(opt, name, c) : run_case<Entropy, Box<1>, V3, Memory>(opt, name, c);
+  }
+  if (name == "bumps-1d") {
+    const Case c{100, 0.9, 3e-4, 1e-3, 1.0};
+    return cosil ? run_case<CrossEntropy, Discrete<4>, V3, Memory>(opt, name, c) : run_case<Entropy, Discrete<4>, V3, Memory>(opt, name, c);
+  }
+  if (name == "lunarlander-p") {
+    const Case c{160, 0.99, 3e-4, 3e-4, 0.1};
+    return cosil ? run_case<SquaredDistance, Box<2>, V5, Memory>(opt, name, c) : run_case<Entropy, Box<2>, V5, Memory>(opt, name, c);
+  }
+  const Case c{100, 0.99, 3e-4, 3e-4, 1.0};
+  return cosil ? run_case<CrossEntropy, Discrete<3>, Grid, Memory>(opt, name, c) : run_case<Entropy, Discrete<3>, Grid, Memory>(opt, name, c);
+}
+
+}  // namespace
+
+int update_main(int argc, char** argv) {
+  const Options opt(argc, argv, 2,
+                    {{"case", "car-flag"}, {"method", "cosil"}, {"memory", "lstm"}, {"lengths", "full"}, {"threads", "1"},
+                     {"batch", "32"}, {"T", "case"}, {"warmup", "3"}, {"iters", "20"}, {"seed", "0"}});
+  if (opt.help()) {
+    std::printf("cosil-bench update: one full COSIL / recurrent-SAC update (vs torch_cosil_update.py)\n%s", opt.usage().c_str());
+    return 0;
+  }
+  return opt.choice("memory", {"lstm", "gru"}) == "lstm" ? dispatch<memory::Lstm<128>>(opt) : dispatch<memory::Gru<128>>(opt);
+}
+
+}  // namespace cosil::bench
