@@ -15,6 +15,12 @@ namespace {
 std::atomic<long> allocations{0};
 }
 
+// The replacement operator delete below frees exactly what the replacement operator new malloc'ed; GCC cannot
+// see that pairing through inlined std::allocator calls and warns.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
+
 void* operator new(std::size_t n) {
   allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -78,9 +84,9 @@ TEST_CASE("a full update allocates nothing after the first call (discrete SAC, G
 }
 
 TEST_CASE("the counting allocator does count (so a zero above means something)", "[alloc]") {
-  static int* volatile sink = nullptr;
   const long before = allocations.load();
   std::vector<int> v(100);
-  sink = v.data();
+  v[static_cast<std::size_t>(allocations.load() % 100)] = 1;  // the vector is used, so its allocation stays
   CHECK(allocations.load() - before >= 1);
+  CHECK(v.size() == 100);
 }

@@ -58,6 +58,29 @@ TEST_CASE("Linear: finite differences", "[nn][gradcheck]") {
   });
 }
 
+TEST_CASE("ReLU and Tanh: finite differences of the activations", "[nn][gradcheck]") {
+  Rng rng(12);
+  M Z = random_matrix(4, 6, rng), C = random_matrix(4, 6, rng), Y(4, 6), G(4, 6);
+  auto relu_loss = [&] {
+    Y = Z;
+    ReLU::forward<double>(Y);
+    return (Y.array() * C.array()).sum();
+  };
+  relu_loss();
+  G = C;
+  ReLU::backward<double>(Y, G);
+  CHECK(relative_error(G, numerical_gradient<double>(Z, relu_loss)) <= tolerance);
+  auto tanh_loss = [&] {
+    Y = Z;
+    Tanh::forward<double>(Y);
+    return (Y.array() * C.array()).sum();
+  };
+  tanh_loss();
+  G = C;
+  Tanh::backward<double>(Y, G);
+  CHECK(relative_error(G, numerical_gradient<double>(Z, tanh_loss)) <= tolerance);
+}
+
 TEST_CASE("Mlp with ReLU: finite differences", "[nn][gradcheck]") {
   Rng rng(2);
   Mlp<double> mlp(5, {7, 6}, 3);
