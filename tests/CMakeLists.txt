@@ -52,4 +52,8 @@ cosil_add_test(test_memory memory/test_packed.cpp)
 cosil_add_test(test_replay replay/test_episode_replay.cpp)
 cosil_add_test(test_envs envs/test_car_flag.cpp envs/test_minigrid.cpp)
 cosil_add_test(test_learner learner/test_learner.cpp learner/test_update_reference.cpp)
-cosil_add_test(test_alloc alloc/test_no_allocation.cpp)
+# The allocation test replaces the global operator new; AddressSanitizer replaces it too, so the test is built
+# only without sanitizers (it runs in the README's test command and in CI's first stage).
+if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
+  cosil_add_test(test_alloc alloc/test_no_allocation.cpp)
+endif()
