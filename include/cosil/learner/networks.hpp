@@ -111,13 +111,8 @@ class History {
 
   void forward(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
                HistoryWorkspace<S, Rnn>& ws) const {
-    const nn::Index n = obs.cols(), ea = action_.out();
-    action_.forward(prev_actions, ws.action);
-    observation_.forward(obs, ws.observation);
-    nn::reserve_cols(ws.input, ea + observation_.out(), n);
-    ws.input.topRows(ea).leftCols(n) = action_.output(ws.action);
-    ws.input.bottomRows(observation_.out()).leftCols(n) = observation_.output(ws.observation);
-    memory_.forward(layout, ws.input.leftCols(n), ws.memory);
+    embed(prev_actions, obs, ws);
+    memory_.forward(layout, ws.input.leftCols(obs.cols()), ws.memory);
   }
   auto output(HistoryWorkspace<S, Rnn>& ws) const { return memory_.output(ws.memory); }
 
@@ -135,13 +130,8 @@ class History {
   /// One acting step: embeds (ā, o) of B environments and advances the carried state.
   void step(const nn::ConstRef<S>& prev_action, const nn::ConstRef<S>& obs, nn::RecurrentState<S>& state,
             HistoryWorkspace<S, Rnn>& ws, nn::Matrix<S>& scratch) const {
-    const nn::Index n = obs.cols(), ea = action_.out();
-    action_.forward(prev_action, ws.action);
-    observation_.forward(obs, ws.observation);
-    nn::reserve_cols(ws.input, ea + observation_.out(), n);
-    ws.input.topRows(ea).leftCols(n) = action_.output(ws.action);
-    ws.input.bottomRows(observation_.out()).leftCols(n) = observation_.output(ws.observation);
-    memory_.step(ws.input.leftCols(n), state, scratch);
+    embed(prev_action, obs, ws);
+    memory_.step(ws.input.leftCols(obs.cols()), state, scratch);
   }
 
   template <class F>
@@ -152,6 +142,16 @@ class History {
   }
 
  private:
+  /// ws.input = [ReLU(Linear(ā)), encoder(o)], the memory's input (§3.1).
+  void embed(const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs, HistoryWorkspace<S, Rnn>& ws) const {
+    const nn::Index n = obs.cols(), ea = action_.out();
+    action_.forward(prev_actions, ws.action);
+    observation_.forward(obs, ws.observation);
+    nn::reserve_cols(ws.input, ea + observation_.out(), n);
+    ws.input.topRows(ea).leftCols(n) = action_.output(ws.action);
+    ws.input.bottomRows(observation_.out()).leftCols(n) = observation_.output(ws.observation);
+  }
+
   nn::Mlp<S> action_;
   ObservationEncoder<S> observation_;
   Rnn memory_;

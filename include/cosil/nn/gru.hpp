@@ -12,25 +12,13 @@
 namespace cosil::nn {
 
 template <class S>
-class Gru {
+class Gru : public RecurrentParameters<S, 3> {
+  using Base = RecurrentParameters<S, 3>;
+  using Base::in_, Base::hidden_, Base::weight_ih_, Base::weight_hh_, Base::bias_ih_, Base::bias_hh_;
+
  public:
-  static constexpr int gate_count = 3;
-
   Gru() = default;
-  Gru(Index in, Index hidden)
-      : in_(in), hidden_(hidden), weight_ih_("weight_ih_l0", 3 * hidden, in),
-        weight_hh_("weight_hh_l0", 3 * hidden, hidden), bias_ih_("bias_ih_l0", 3 * hidden, 1),
-        bias_hh_("bias_hh_l0", 3 * hidden, 1) {
-    require(in > 0, "GRU input width", in, "must be > 0");
-    require(hidden > 0, "GRU hidden width", hidden, "must be > 0");
-  }
-
-  Index in() const { return in_; }
-  Index hidden() const { return hidden_; }
-  Parameter<S>& weight_ih() { return weight_ih_; }
-  Parameter<S>& weight_hh() { return weight_hh_; }
-  Parameter<S>& bias_ih() { return bias_ih_; }
-  Parameter<S>& bias_hh() { return bias_hh_; }
+  Gru(Index in, Index hidden) : Base(in, hidden, "GRU") {}
 
   void reserve(RecurrentWorkspace<S>& ws, Index columns, Index sequences) const {
     const Index H = hidden_;
@@ -147,17 +135,6 @@ class Gru {
                       gx.middleRows(H, H).array() * state.h.array();
   }
 
-  template <class F>
-  void for_each_parameter(const std::string& prefix, F&& f) {
-    f(join_name(prefix, weight_ih_.name), weight_ih_);
-    f(join_name(prefix, weight_hh_.name), weight_hh_);
-    f(join_name(prefix, bias_ih_.name), bias_ih_);
-    f(join_name(prefix, bias_hh_.name), bias_hh_);
-  }
-
- private:
-  Index in_ = 0, hidden_ = 0;
-  Parameter<S> weight_ih_, weight_hh_, bias_ih_, bias_hh_;
 };
 
 }  // namespace cosil::nn

@@ -59,18 +59,19 @@ void for_each_sequence_group(const memory::PackedLayout& layout, std::vector<int
 }
 }  // namespace detail
 
-template <class S>
-class Lstm {
+/// The four parameters of a one-layer PyTorch recurrent layer with `Gates` stacked gates, and their names.
+template <class S, int Gates>
+class RecurrentParameters {
  public:
-  static constexpr int gate_count = 4;
+  static constexpr int gate_count = Gates;
 
-  Lstm() = default;
-  Lstm(Index in, Index hidden)
-      : in_(in), hidden_(hidden), weight_ih_("weight_ih_l0", 4 * hidden, in),
-        weight_hh_("weight_hh_l0", 4 * hidden, hidden), bias_ih_("bias_ih_l0", 4 * hidden, 1),
-        bias_hh_("bias_hh_l0", 4 * hidden, 1) {
-    require(in > 0, "LSTM input width", in, "must be > 0");
-    require(hidden > 0, "LSTM hidden width", hidden, "must be > 0");
+  RecurrentParameters() = default;
+  RecurrentParameters(Index in, Index hidden, const char* kind)
+      : in_(in), hidden_(hidden), weight_ih_("weight_ih_l0", Gates * hidden, in),
+        weight_hh_("weight_hh_l0", Gates * hidden, hidden), bias_ih_("bias_ih_l0", Gates * hidden, 1),
+        bias_hh_("bias_hh_l0", Gates * hidden, 1) {
+    require(in > 0, std::string(kind) + " input width", in, "must be > 0");
+    require(hidden > 0, std::string(kind) + " hidden width", hidden, "must be > 0");
   }
 
   Index in() const { return in_; }
@@ -79,6 +80,28 @@ class Lstm {
   Parameter<S>& weight_hh() { return weight_hh_; }
   Parameter<S>& bias_ih() { return bias_ih_; }
   Parameter<S>& bias_hh() { return bias_hh_; }
+
+  template <class F>
+  void for_each_parameter(const std::string& prefix, F&& f) {
+    f(join_name(prefix, weight_ih_.name), weight_ih_);
+    f(join_name(prefix, weight_hh_.name), weight_hh_);
+    f(join_name(prefix, bias_ih_.name), bias_ih_);
+    f(join_name(prefix, bias_hh_.name), bias_hh_);
+  }
+
+ protected:
+  Index in_ = 0, hidden_ = 0;
+  Parameter<S> weight_ih_, weight_hh_, bias_ih_, bias_hh_;
+};
+
+template <class S>
+class Lstm : public RecurrentParameters<S, 4> {
+  using Base = RecurrentParameters<S, 4>;
+  using Base::in_, Base::hidden_, Base::weight_ih_, Base::weight_hh_, Base::bias_ih_, Base::bias_hh_;
+
+ public:
+  Lstm() = default;
+  Lstm(Index in, Index hidden) : Base(in, hidden, "LSTM") {}
 
   void reserve(RecurrentWorkspace<S>& ws, Index columns, Index sequences) const {
     const Index H = hidden_;
@@ -207,17 +230,6 @@ class Lstm {
     state.h.array() = o * state.c.array().tanh();
   }
 
-  template <class F>
-  void for_each_parameter(const std::string& prefix, F&& f) {
-    f(join_name(prefix, weight_ih_.name), weight_ih_);
-    f(join_name(prefix, weight_hh_.name), weight_hh_);
-    f(join_name(prefix, bias_ih_.name), bias_ih_);
-    f(join_name(prefix, bias_hh_.name), bias_hh_);
-  }
-
- private:
-  Index in_ = 0, hidden_ = 0;
-  Parameter<S> weight_ih_, weight_hh_, bias_ih_, bias_hh_;
 };
 
 }  // namespace cosil::nn
