@@ -48,6 +48,17 @@ class Conv2d {
     require(stride >= 1, "Conv2d stride", stride, "must be >= 1");
     require(out_channels >= 1, "Conv2d out_channels", out_channels, "must be >= 1");
     output_ = {(input.height - kernel) / stride + 1, (input.width - kernel) / stride + 1, out_channels};
+    // im2col as a gather table: patch entry (q, position) of a sample reads input row gather_[position·CKK + q],
+    // so the patches of one sample are one tight loop over a contiguous block of P (col-major, CKK rows).
+    const Index ckk = input.channels * kernel * kernel;
+    gather_.resize(static_cast<std::size_t>(output_.height * output_.width * ckk));
+    for (Index oh = 0; oh < output_.height; ++oh)
+      for (Index ow = 0; ow < output_.width; ++ow)
+        for (Index c = 0; c < input.channels; ++c)
+          for (Index i = 0; i < kernel; ++i)
+            for (Index j = 0; j < kernel; ++j)
+              gather_[static_cast<std::size_t>((oh * output_.width + ow) * ckk + (c * kernel + i) * kernel + j)] =
+                  static_cast<int>(((oh * stride + i) * input.width + (ow * stride + j)) * input.channels + c);
   }
 
   ImageShape input_shape() const { return input_; }
@@ -66,20 +77,18 @@ class Conv2d {
 
   /// X: (input.size() × N) HWC images. Output: ws.output.leftCols(N), (output.size() × N) HWC images.
   void forward(const ConstRef<S>& X, ConvWorkspace<S>& ws) const {
-    const Index n = X.cols(), positions = output_.height * output_.width, C = input_.channels, k = kernel_;
+    const Index n = X.cols(), positions = output_.height * output_.width;
     require_shape(X, input_.size(), n, "Conv2d input");
     reserve(ws, n);
     ws.columns = n;
     auto P = ws.patches.leftCols(n * positions);
-    for (Index s = 0; s < n; ++s)
-      for (Index oh = 0; oh < output_.height; ++oh)
-        for (Index ow = 0; ow < output_.width; ++ow) {
-          const Index col = s * positions + oh * output_.width + ow;
-          for (Index c = 0; c < C; ++c)
-            for (Index i = 0; i < k; ++i)
-              for (Index j = 0; j < k; ++j)
-                P((c * k + i) * k + j, col) = X(((oh * stride_ + i) * input_.width + (ow * stride_ + j)) * C + c, s);
-        }
+    const Index block = positions * weight_.value.cols();
+    const int* table = gather_.data();
+    for (Index s = 0; s < n; ++s) {
+      const S* x = X.data() + s * X.outerStride();
+      S* p = P.data() + s * block;  // P is contiguous: its leftCols of a CKK-row matrix
+      for (Index e = 0; e < block; ++e) p[e] = x[table[e]];
+    }
     Eigen::Map<Matrix<S>> Y(ws.output.data(), output_.channels, n * positions);
     gemm<S>(S(1), weight_.value, false, P, false, S(0), Y);
     Y.colwise() += bias_.value.col(0);
@@ -89,7 +98,7 @@ class Conv2d {
 
   /// dOut: (output.size() × N), contiguous. Accumulates dW, db; writes dX when given.
   void backward(ConvWorkspace<S>& ws, const ConstRef<S>& dOut, MutRef<S>* dX, bool parameter_gradients = true) {
-    const Index n = ws.columns, positions = output_.height * output_.width, C = input_.channels, k = kernel_;
+    const Index n = ws.columns, positions = output_.height * output_.width;
     require_shape(dOut, output_.size(), n, "Conv2d output gradient");
     if (dOut.outerStride() != dOut.rows()) throw Error("Conv2d backward: the output gradient must be contiguous");
     Eigen::Map<const Matrix<S>> dY(dOut.data(), output_.channels, n * positions);
@@ -101,15 +110,13 @@ class Conv2d {
     auto dP = ws.dpatches.leftCols(n * positions);
     gemm<S>(S(1), weight_.value, true, dY, false, S(0), dP);
     dX->setZero();
-    for (Index s = 0; s < n; ++s)
-      for (Index oh = 0; oh < output_.height; ++oh)
-        for (Index ow = 0; ow < output_.width; ++ow) {
-          const Index col = s * positions + oh * output_.width + ow;
-          for (Index c = 0; c < C; ++c)
-            for (Index i = 0; i < k; ++i)
-              for (Index j = 0; j < k; ++j)
-                (*dX)(((oh * stride_ + i) * input_.width + (ow * stride_ + j)) * C + c, s) += dP((c * k + i) * k + j, col);
-        }
+    const Index block = positions * weight_.value.cols();
+    const int* table = gather_.data();
+    for (Index s = 0; s < n; ++s) {  // col2im: the transpose of the gather
+      S* dx = dX->data() + s * dX->outerStride();
+      const S* dp = dP.data() + s * block;
+      for (Index e = 0; e < block; ++e) dx[table[e]] += dp[e];
+    }
   }
 
   template <class F>
@@ -122,6 +129,7 @@ class Conv2d {
   ImageShape input_, output_;
   Index kernel_ = 1, stride_ = 1;
   Parameter<S> weight_, bias_;
+  std::vector<int> gather_;
 };
 
 template <class S>
@@ -141,34 +149,41 @@ class MaxPool2d {
     require(kernel >= 1 && kernel <= std::min(input.height, input.width), "MaxPool2d kernel", kernel,
             "must be in [1, min(height, width)]");
     output_ = {input.height / kernel, input.width / kernel, input.channels};
+    // the input rows of each output's window, in PyTorch's scan order (row-major in the window)
+    window_.resize(static_cast<std::size_t>(output_.size() * kernel * kernel));
+    for (Index oh = 0; oh < output_.height; ++oh)
+      for (Index ow = 0; ow < output_.width; ++ow)
+        for (Index c = 0; c < input.channels; ++c)
+          for (Index i = 0; i < kernel; ++i)
+            for (Index j = 0; j < kernel; ++j)
+              window_[static_cast<std::size_t>((((oh * output_.width + ow) * input.channels + c) * kernel + i) * kernel + j)] =
+                  static_cast<int>(((oh * kernel + i) * input.width + (ow * kernel + j)) * input.channels + c);
   }
   ImageShape input_shape() const { return input_; }
   ImageShape output_shape() const { return output_; }
 
   void forward(const ConstRef<S>& X, PoolWorkspace<S>& ws) const {
-    const Index n = X.cols(), C = input_.channels, k = kernel_;
+    const Index n = X.cols();
     require_shape(X, input_.size(), n, "MaxPool2d input");
     reserve_cols(ws.output, output_.size(), n);
     if (ws.argmax.rows() != output_.size() || ws.argmax.cols() < n) ws.argmax.resize(output_.size(), n);
     ws.columns = n;
-    for (Index s = 0; s < n; ++s)
-      for (Index oh = 0; oh < output_.height; ++oh)
-        for (Index ow = 0; ow < output_.width; ++ow)
-          for (Index c = 0; c < C; ++c) {
-            S best = -std::numeric_limits<S>::infinity();
-            Index where = 0;
-            for (Index i = 0; i < k; ++i)
-              for (Index j = 0; j < k; ++j) {
-                const Index row = ((oh * k + i) * input_.width + (ow * k + j)) * C + c;
-                if (X(row, s) > best || (i == 0 && j == 0)) {
-                  best = X(row, s);
-                  where = row;
-                }
-              }
-            const Index out_row = (oh * output_.width + ow) * C + c;
-            ws.output(out_row, s) = best;
-            ws.argmax(out_row, s) = where;
+    const Index window = kernel_ * kernel_, outputs = output_.size();
+    for (Index s = 0; s < n; ++s) {
+      const S* x = X.data() + s * X.outerStride();
+      for (Index r = 0; r < outputs; ++r) {
+        const int* rows = window_.data() + r * window;
+        Index where = rows[0];
+        S best = x[where];
+        for (Index w = 1; w < window; ++w)
+          if (x[rows[w]] > best) {  // strictly greater: ties keep the first maximum
+            best = x[rows[w]];
+            where = rows[w];
           }
+        ws.output(r, s) = best;
+        ws.argmax(r, s) = where;
+      }
+    }
   }
   auto output(PoolWorkspace<S>& ws) const { return ws.output.leftCols(ws.columns); }
 
@@ -182,6 +197,7 @@ class MaxPool2d {
  private:
   ImageShape input_, output_;
   Index kernel_ = 2;
+  std::vector<int> window_;
 };
 
 /// HWC → CHW (PyTorch's flatten order of an NCHW tensor), and back for the gradient.
