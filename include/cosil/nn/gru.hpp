@@ -104,16 +104,7 @@ class Gru : public RecurrentParameters<S, 3> {
         }
       }
     });
-    const auto dGx = ws.dgates.leftCols(n);
-    const auto dGh = ws.dgates_hh.leftCols(n);
-    if (parameter_gradients) {
-      gemm<S>(S(1), dGx, false, X, true, S(1), weight_ih_.grad);
-      const Index b0 = layout.batch_size(0);
-      if (n > b0) gemm<S>(S(1), dGh.rightCols(n - b0), false, ws.previous.middleCols(b0, n - b0), true, S(1), weight_hh_.grad);
-      bias_ih_.grad.col(0) += dGx.rowwise().sum();
-      bias_hh_.grad.col(0) += dGh.rowwise().sum();
-    }
-    if (dX != nullptr) gemm<S>(S(1), weight_ih_.value, true, dGx, false, S(0), *dX);
+    this->finish_backward(layout, X, ws, ws.dgates.leftCols(n), ws.dgates_hh.leftCols(n), dX, parameter_gradients);
   }
 
   /// One step for acting: x (in × B); state.h carried (state.c unused). `scratch` avoids allocation.

@@ -90,6 +90,21 @@ class RecurrentParameters {
   }
 
  protected:
+  /// After the time loop: dW_ih += dGx·Xᵀ, dW_hh += dGh·h_{t-1}ᵀ (steps t ≥ 1 only: h_{-1} = 0), the biases, and
+  /// dX = W_ihᵀ·dGx — one product each (dGx, dGh: gradients w.r.t. the input and recurrent pre-activations).
+  void finish_backward(const memory::PackedLayout& layout, const ConstRef<S>& X, RecurrentWorkspace<S>& ws,
+                       const ConstRef<S>& dGx, const ConstRef<S>& dGh, MutRef<S>* dX, bool parameter_gradients) {
+    const Index n = ws.columns;
+    if (parameter_gradients) {
+      gemm<S>(S(1), dGx, false, X, true, S(1), weight_ih_.grad);
+      const Index b0 = layout.batch_size(0);  // steps t ≥ 1 start at column B
+      if (n > b0) gemm<S>(S(1), dGh.rightCols(n - b0), false, ws.previous.middleCols(b0, n - b0), true, S(1), weight_hh_.grad);
+      bias_ih_.grad.col(0) += dGx.rowwise().sum();
+      bias_hh_.grad.col(0) += dGh.rowwise().sum();
+    }
+    if (dX != nullptr) gemm<S>(S(1), weight_ih_.value, true, dGx, false, S(0), *dX);
+  }
+
   Index in_ = 0, hidden_ = 0;
   Parameter<S> weight_ih_, weight_hh_, bias_ih_, bias_hh_;
 };
@@ -199,16 +214,8 @@ class Lstm : public RecurrentParameters<S, 4> {
         }
       }
     });
-    const auto dG = ws.dgates.leftCols(n);
-    if (parameter_gradients) {
-      gemm<S>(S(1), dG, false, X, true, S(1), weight_ih_.grad);
-      const Index b0 = layout.batch_size(0);  // steps t ≥ 1 start at column B; h_{-1} = 0 contributes nothing
-      if (n > b0) gemm<S>(S(1), dG.rightCols(n - b0), false, ws.previous.middleCols(b0, n - b0), true, S(1), weight_hh_.grad);
-      const auto db = dG.rowwise().sum();
-      bias_ih_.grad.col(0) += db;
-      bias_hh_.grad.col(0) += db;
-    }
-    if (dX != nullptr) gemm<S>(S(1), weight_ih_.value, true, dG, false, S(0), *dX);
+    // the LSTM's input and recurrent pre-activations are the same sum: one gradient serves both
+    this->finish_backward(layout, X, ws, ws.dgates.leftCols(n), ws.dgates.leftCols(n), dX, parameter_gradients);
   }
 
   /// One step for acting: x (in × B), state (h, c) carried; the output is state.h.
