@@ -2,18 +2,20 @@
 # the configure if it is missing) or OFF. One status line says which adapters are on and why the others are off.
 set(_cosil_adapter_report "")
 
-function(_cosil_adapter name option package hint found_var)
+# mode: CONFIG or MODULE (how find_package looks for the engine).
+function(_cosil_adapter name option package mode hint found_var)
   set(${found_var} OFF PARENT_SCOPE)
   if(${option} STREQUAL "OFF")
     set(_cosil_adapter_report "${_cosil_adapter_report} ${name}=off(${option}=OFF)" PARENT_SCOPE)
     return()
   endif()
   if(${option} STREQUAL "ON")
-    find_package(${package} CONFIG REQUIRED)
+    find_package(${package} ${mode} REQUIRED)
   else()
-    find_package(${package} CONFIG QUIET)
+    find_package(${package} ${mode} QUIET)
   endif()
-  if(${package}_FOUND)
+  string(TOUPPER ${package} _upper)
+  if(${package}_FOUND OR ${_upper}_FOUND)
     set(${found_var} ON PARENT_SCOPE)
     set(_cosil_adapter_report "${_cosil_adapter_report} ${name}=on" PARENT_SCOPE)
   else()
@@ -22,10 +24,11 @@ function(_cosil_adapter name option package hint found_var)
 endfunction()
 
 # MuJoCo's CMake package needs qhull's package (libqhull-dev) as well.
-_cosil_adapter(mujoco COSIL_WITH_MUJOCO mujoco "libmujoco-dev/libqhull-dev" COSIL_HAVE_MUJOCO)
-_cosil_adapter(box2d COSIL_WITH_BOX2D box2d "libbox2d-dev" COSIL_HAVE_BOX2D)
-# Debian's Bullet ships a CMake config file under the name Bullet.
-_cosil_adapter(bullet COSIL_WITH_BULLET Bullet "libbullet-dev" COSIL_HAVE_BULLET)
+_cosil_adapter(mujoco COSIL_WITH_MUJOCO mujoco CONFIG "libmujoco-dev/libqhull-dev" COSIL_HAVE_MUJOCO)
+_cosil_adapter(box2d COSIL_WITH_BOX2D box2d CONFIG "libbox2d-dev" COSIL_HAVE_BOX2D)
+# Bullet through CMake's own FindBullet module: Debian's BulletConfig.cmake sets relative include paths and names
+# a library only libbullet-extras-dev has (domains.md §8.3).
+_cosil_adapter(bullet COSIL_WITH_BULLET Bullet MODULE "libbullet-dev" COSIL_HAVE_BULLET)
 
 string(STRIP "${_cosil_adapter_report}" _cosil_adapter_report)
 message(STATUS "cosil adapters: ${_cosil_adapter_report}")

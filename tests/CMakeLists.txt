@@ -57,3 +57,13 @@ cosil_add_test(test_learner learner/test_learner.cpp learner/test_update_referen
 if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   cosil_add_test(test_alloc alloc/test_no_allocation.cpp)
 endif()
+
+# Physics adapters: their tests exist when the adapter is on (the build says which are off and why).
+if(COSIL_HAVE_BOX2D)
+  cosil_add_test(test_box2d adapters/test_lunar_lander.cpp)
+  target_link_libraries(test_box2d PRIVATE cosil::box2d)
+endif()
+if(COSIL_HAVE_MUJOCO)
+  cosil_add_test(test_mujoco adapters/test_bumps.cpp)
+  target_link_libraries(test_mujoco PRIVATE cosil::mujoco)
+endif()

@@ -19,19 +19,43 @@ namespace cosil::app {
 DomainEntry car_flag_entry();
 DomainEntry minigrid_memory_entry();
 DomainEntry minigrid_crossing_entry();
+#if COSIL_HAVE_BOX2D
+DomainEntry lunarlander_p_entry();
+DomainEntry lunarlander_v_entry();
+#endif
+#if COSIL_HAVE_MUJOCO
+DomainEntry bumps_1d_entry();
+DomainEntry bumps_2d_entry();
+#endif
 
 namespace {
 
-std::vector<DomainEntry> registry() { return {car_flag_entry(), minigrid_memory_entry(), minigrid_crossing_entry()}; }
+std::vector<DomainEntry> registry() {
+  std::vector<DomainEntry> r{car_flag_entry(), minigrid_memory_entry(), minigrid_crossing_entry()};
+#if COSIL_HAVE_MUJOCO
+  r.push_back(bumps_1d_entry());
+  r.push_back(bumps_2d_entry());
+#endif
+#if COSIL_HAVE_BOX2D
+  r.push_back(lunarlander_p_entry());
+  r.push_back(lunarlander_v_entry());
+#endif
+  return r;
+}
 
-// Domains of the paper that need a physics adapter or are not implemented in this build.
+// Domains of the paper that this build cannot run, and why: an adapter whose Debian package was not found when
+// the program was configured (reconfigure after installing it), or a domain the library does not have yet.
 const std::map<std::string, std::string>& unavailable() {
   static const std::map<std::string, std::string> m{
-      {"bumps-1d", "needs the MuJoCo adapter (issue #5), which is not implemented yet"},
-      {"bumps-2d", "needs the MuJoCo adapter (issue #5), which is not implemented yet"},
-      {"lunarlander-p", "needs the Box2D adapter (issue #5), which is not implemented yet"},
-      {"lunarlander-v", "needs the Box2D adapter (issue #5), which is not implemented yet"},
-      {"block-picking", "needs the Bullet adapter, which is not implemented yet"}};
+#if !COSIL_HAVE_MUJOCO
+      {"bumps-1d", "needs the MuJoCo adapter, which is off in this build (install libmujoco-dev and libqhull-dev, then reconfigure)"},
+      {"bumps-2d", "needs the MuJoCo adapter, which is off in this build (install libmujoco-dev and libqhull-dev, then reconfigure)"},
+#endif
+#if !COSIL_HAVE_BOX2D
+      {"lunarlander-p", "needs the Box2D adapter, which is off in this build (install libbox2d-dev, then reconfigure)"},
+      {"lunarlander-v", "needs the Box2D adapter, which is off in this build (install libbox2d-dev, then reconfigure)"},
+#endif
+      {"block-picking", "needs a Bullet adapter, which the library does not have yet"}};
   return m;
 }
 
