@@ -74,6 +74,15 @@ int env_main(int argc, char** argv) {
                 opt.usage().c_str());
     return 0;
   }
+  const std::string requested = opt.str("domain");
+#if !COSIL_HAVE_MUJOCO
+  if (requested == "bumps-1d" || requested == "bumps-2d")
+    throw Error("--domain " + requested + ": the MuJoCo adapter is off in this build (libmujoco-dev, libqhull-dev)");
+#endif
+#if !COSIL_HAVE_BOX2D
+  if (requested == "lunarlander-p" || requested == "lunarlander-v")
+    throw Error("--domain " + requested + ": the Box2D adapter is off in this build (libbox2d-dev)");
+#endif
   const std::string domain = opt.choice("domain", names);
   const long steps = opt.integer("steps", 1, 100000000);
   const int repeats = opt.integer("repeats", 1, 100);
