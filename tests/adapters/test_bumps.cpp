@@ -10,6 +10,22 @@ using namespace cosil;
 using mujoco::Bumps1D;
 using mujoco::Bumps2D;
 
+namespace {
+// 30 random actions from `seed`: observations, the exact deflection and rewards, for the determinism checks.
+template <class Bumps>
+std::vector<double> trajectory(Bumps& env, std::uint64_t seed) {
+  Rng rng(seed), policy(seed + 7);
+  std::vector<double> out;
+  env.reset(rng);
+  for (int t = 0; t < 30; ++t) {
+    const auto st = env.step(static_cast<int>(policy.below(Bumps::ActionSpace::size)));
+    out.insert(out.end(), {double(st.observation[0]), double(st.observation[1]), env.deflection(), st.reward});
+    if (st.done()) break;
+  }
+  return out;
+}
+}  // namespace
+
 // ---------------------------------------------------------------------------------------------------------------
 // Bumps-1D (domains.md §1)
 
@@ -191,17 +207,6 @@ TEST_CASE("Bumps-1D: the state expert's success rate over 600 episodes is the sp
 }
 
 TEST_CASE("Bumps-1D: same seed, same trajectory; bad input is rejected", "[mujoco][bumps-1d]") {
-  const auto trajectory = [](Bumps1D& env, std::uint64_t seed) {
-    Rng rng(seed), policy(seed + 7);
-    std::vector<double> out;
-    env.reset(rng);
-    for (int t = 0; t < 30; ++t) {
-      const auto st = env.step(static_cast<int>(policy.below(4)));
-      out.insert(out.end(), {double(st.observation[0]), double(st.observation[1]), env.deflection(), st.reward});
-      if (st.done()) break;
-    }
-    return out;
-  };
   Bumps1D a, b;
   const auto first = trajectory(a, 5);
   trajectory(b, 6);
@@ -380,17 +385,6 @@ TEST_CASE("Bumps-2D: the state expert's success rate over 600 episodes is the sp
 }
 
 TEST_CASE("Bumps-2D: same seed, same trajectory; bad input is rejected", "[mujoco][bumps-2d]") {
-  const auto trajectory = [](Bumps2D& env, std::uint64_t seed) {
-    Rng rng(seed), policy(seed + 3);
-    std::vector<double> out;
-    env.reset(rng);
-    for (int t = 0; t < 30; ++t) {
-      const auto st = env.step(static_cast<int>(policy.below(5)));
-      out.insert(out.end(), {double(st.observation[0]), double(st.observation[1]), env.deflection(), st.reward});
-      if (st.done()) break;
-    }
-    return out;
-  };
   Bumps2D a, b;
   const auto first = trajectory(a, 5);
   trajectory(b, 6);

@@ -10,94 +10,22 @@
 // (θ = LEFT arriving from the left, RIGHT arriving from the right), elsewhere θ = NEUTRAL. Pushes are logical
 // (one cell, no simulation), as in the reference.
 //
-// The MuJoCo model (below) is the reference's (§1.8) rebuilt from primitives, written in world-aligned frames:
-// * bumps: a cylinder (radius 4, height 4) plus a sphere (radius 4) — exact. They are immovable (mocap bodies
-//   placed at reset) where the reference has them on slide joints: the reference never reads their simulated
-//   position (pushes are logical), and a bump shoved by the finger's contact force would only corrupt the later
-//   θ readings (with box tips the finger's flat face shoves a sliding bump away instead of riding over it);
-// * finger tips: the reference tip meshes are not available. The narrow tip (parked away, never touching) is a
-//   box over its bounding box; the wide tip is a convex prism over its bounding box with the lower corner on the
-//   −x side chamfered. A plain box digs its corner into a dome it meets from the right and stalls, then flings
-//   off it, leaving a residual swing that reads RIGHT on the next, empty cell; the chamfer lets it ride over.
-//   The θ outcomes of this model are validated against the intended physics (below) in
-//   tests/adapters/test_bumps.cpp (§9 item 8);
-// * visual-only parts (floor, base cylinder, wrist and finger meshes) do not collide; their masses and inertias
-//   are the reference's; the two finger tips do not collide with each other (they are siblings on the wrist);
-// * the wide finger's spring (stiffness 50 soft / 10000 hard) is applied as the generalised force −k·q each
-//   simulation step (exactly the explicit spring MuJoCo's mj_passive would add) instead of being written into
-//   mjModel::jnt_stiffness, so that one compiled model is shared read-only by every environment.
+// The MuJoCo model and how it departs from the reference: bumps_model.hpp.
 #pragma once
 
 #include <algorithm>
 #include <array>
 #include <memory>
 
+#include "cosil/adapters/mujoco/bumps_model.hpp"
 #include "cosil/adapters/mujoco/simulation.hpp"
 #include "cosil/core/concepts.hpp"
 
 namespace cosil::mujoco {
 
-/// MJCF of Bumps-1D (lengths in the reference's units: one cell = 8).
-inline constexpr const char* bumps_1d_xml = R"(
-<mujoco model="cosil-bumps-1d">
-  <compiler angle="radian"/>
-  <option timestep="0.002" integrator="Euler" gravity="0 0 0"/>
-  <asset>
-    <!-- the wide finger's tip: the reference tip's bounding box (x -2.9..-0.2 from the hinge line, bottom 15
-         below it, 1.5 thick) with the leading lower-left corner chamfered, so that it rides over a dome -->
-    <mesh name="wide-tip" vertex="-2.9 -0.75 -6.92  -0.2 -0.75 -6.92  -0.2 -0.75 -15  -0.7 -0.75 -15  -2.9 -0.75 -11.5
-                                  -2.9  0.75 -6.92  -0.2  0.75 -6.92  -0.2  0.75 -15  -0.7  0.75 -15  -2.9  0.75 -11.5"/>
-  </asset>
-  <default>
-    <joint armature="1" damping="1"/>
-    <geom contype="1" conaffinity="1" condim="3" friction="1 0.1 0.1"/>
-  </default>
-  <worldbody>
-    <geom name="floor" type="plane" size="240 240 1" contype="0" conaffinity="0"/>
-    <body name="gripah-base" pos="0 0 34.8">
-      <joint name="slide:gripah-base-x" type="slide" axis="1 0 0" limited="false"/>
-      <geom name="base" type="cylinder" size="5 1" zaxis="1 0 0" mass="0.01" contype="0" conaffinity="0"/>
-      <body name="wrist" pos="0 0 -6.95">
-        <inertial pos="0 0 0" mass="0.18" diaginertia="1 1 1"/>
-        <site name="gripah-center" pos="0 0 0"/>
-        <body name="wide-finger" pos="0 0 -5.5">
-          <joint name="hinge:wide-finger" type="hinge" axis="0 1 0" limited="true" range="-1.0472 1.0472" damping="8"/>
-          <inertial pos="0 0 0" mass="0.0167" diaginertia="1 0.99 1.01"/>
-          <geom name="wide-tip" type="mesh" mesh="wide-tip" mass="0"/>
-        </body>
-        <body name="narrow-finger" pos="0 0 -5.5">
-          <joint name="hinge:narrow-finger" type="hinge" axis="0 1 0" limited="true" range="-1.0472 1.0472" damping="8"/>
-          <inertial pos="0 0 0" mass="0.016641" diaginertia="1 0.97 1.03"/>
-          <geom name="narrow-tip" type="box" pos="1.27 0 -10.795" size="1.47 0.75 4.215" mass="0"/>
-        </body>
-      </body>
-    </body>
-    <body name="bump1" mocap="true">
-      <geom type="cylinder" size="4 2" pos="0 0 2"/>
-      <geom type="sphere" size="4" pos="0 0 4"/>
-    </body>
-    <body name="bump2" mocap="true">
-      <geom type="cylinder" size="4 2" pos="0 0 2"/>
-      <geom type="sphere" size="4" pos="0 0 4"/>
-    </body>
-  </worldbody>
-  <contact>
-    <exclude body1="wide-finger" body2="narrow-finger"/>
-  </contact>
-  <actuator>
-    <velocity name="velocity:x" joint="slide:gripah-base-x" kv="100"/>
-    <velocity name="velocity:narrow-finger" joint="hinge:narrow-finger" kv="100"/>
-    <position name="position:narrow-finger" joint="hinge:narrow-finger" kp="100"/>
-  </actuator>
-  <sensor>
-    <framepos name="gripah-center" objtype="site" objname="gripah-center"/>
-  </sensor>
-</mujoco>
-)";
-
 /// The compiled Bumps-1D model, shared by all instances (compiled on first use; thread-safe).
 inline const ModelPtr& bumps_1d_model() {
-  static const ModelPtr model = compile_model(bumps_1d_xml, "bumps-1d");
+  static const ModelPtr model = compile_model(bumps_mjcf(BumpsModel::one_d()), "bumps-1d");
   return model;
 }
 

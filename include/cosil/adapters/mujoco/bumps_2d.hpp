@@ -6,9 +6,8 @@
 // bump is and goes there directly (x first, then y) and stays; it ignores the touched flags, so it succeeds only
 // when its path happens to cross the small bump first.
 //
-// The model is the reference's (§2.8) rebuilt like Bumps-1D's (see bumps_1d.hpp for the tip geometry and the
-// spring): gravity on, time step 0.02, base at height 33, finger hinges damped 20, bumps of exact primitives as
-// static (mocap) bodies placed at reset. The wrist's yaw is set kinematically before every simulation step (0 for
+// The model (bumps_model.hpp) is the reference's (§2.8) rebuilt like Bumps-1D's: gravity on, time step 0.02, base
+// at height 33, finger hinges damped 20, bumps of exact primitives as static (mocap) bodies placed at reset. The wrist's yaw is set kinematically before every simulation step (0 for
 // x-moves, −π/2 for y-moves) so that the finger always swings in the plane of the motion; its velocity is zeroed
 // too (the reference overwrites only the position).
 #pragma once
@@ -18,73 +17,15 @@
 #include <string>
 #include <utility>
 
+#include "cosil/adapters/mujoco/bumps_model.hpp"
 #include "cosil/adapters/mujoco/simulation.hpp"
 #include "cosil/core/concepts.hpp"
 
 namespace cosil::mujoco {
 
-/// MJCF of Bumps-2D (one cell = 16 units).
-inline constexpr const char* bumps_2d_xml = R"(
-<mujoco model="cosil-bumps-2d">
-  <compiler angle="radian"/>
-  <option timestep="0.02" integrator="Euler" gravity="0 0 -9.81"/>
-  <asset>
-    <mesh name="wide-tip" vertex="-2.9 -0.75 -6.92  -0.2 -0.75 -6.92  -0.2 -0.75 -15  -0.7 -0.75 -15  -2.9 -0.75 -11.5
-                                  -2.9  0.75 -6.92  -0.2  0.75 -6.92  -0.2  0.75 -15  -0.7  0.75 -15  -2.9  0.75 -11.5"/>
-  </asset>
-  <default>
-    <joint armature="1" damping="1"/>
-    <geom contype="1" conaffinity="1" condim="3" friction="1 0.1 0.1"/>
-  </default>
-  <worldbody>
-    <geom name="floor" type="plane" size="240 240 1" contype="0" conaffinity="0"/>
-    <body name="gripah-base" pos="0 0 33">
-      <joint name="slide:gripah-base-x" type="slide" axis="1 0 0" limited="false"/>
-      <joint name="slide:gripah-base-y" type="slide" axis="0 1 0" limited="false"/>
-      <geom name="base" type="cylinder" size="5 1" zaxis="1 0 0" mass="0.01" contype="0" conaffinity="0"/>
-      <body name="wrist" pos="0 0 -6.95">
-        <joint name="hinge:gripah-base" type="hinge" axis="0 0 -1" limited="true" range="-3.14159265 3.14159265"/>
-        <inertial pos="0 0 0" mass="0.18" diaginertia="1 1 1"/>
-        <site name="gripah-center" pos="0 0 0"/>
-        <body name="wide-finger" pos="0 0 -5.5">
-          <joint name="hinge:wide-finger" type="hinge" axis="0 1 0" limited="true" range="-1.0472 1.0472" damping="20"/>
-          <inertial pos="0 0 0" mass="0.0167" diaginertia="1 0.99 1.01"/>
-          <geom name="wide-tip" type="mesh" mesh="wide-tip" mass="0"/>
-        </body>
-        <body name="narrow-finger" pos="0 0 -5.5">
-          <joint name="hinge:narrow-finger" type="hinge" axis="0 1 0" limited="true" range="-1.0472 1.0472" damping="20"/>
-          <inertial pos="0 0 0" mass="0.016641" diaginertia="1 0.97 1.03"/>
-          <geom name="narrow-tip" type="box" pos="1.27 0 -10.795" size="1.47 0.75 4.215" mass="0"/>
-        </body>
-      </body>
-    </body>
-    <body name="bump1" mocap="true">
-      <geom type="cylinder" size="4 2" pos="0 0 2"/>
-      <geom type="sphere" size="4" pos="0 0 4"/>
-    </body>
-    <body name="bump2" mocap="true">
-      <geom type="cylinder" size="3 1.5" pos="0 0 1.5"/>
-      <geom type="sphere" size="3" pos="0 0 3"/>
-    </body>
-  </worldbody>
-  <contact>
-    <exclude body1="wide-finger" body2="narrow-finger"/>
-  </contact>
-  <actuator>
-    <velocity name="velocity:x" joint="slide:gripah-base-x" kv="100"/>
-    <velocity name="velocity:y" joint="slide:gripah-base-y" kv="100"/>
-    <velocity name="velocity:narrow-finger" joint="hinge:narrow-finger" kv="100"/>
-    <position name="position:narrow-finger" joint="hinge:narrow-finger" kp="100"/>
-  </actuator>
-  <sensor>
-    <framepos name="gripah-center" objtype="site" objname="gripah-center"/>
-  </sensor>
-</mujoco>
-)";
-
 /// The compiled Bumps-2D model, shared by all instances (compiled on first use; thread-safe).
 inline const ModelPtr& bumps_2d_model() {
-  static const ModelPtr model = compile_model(bumps_2d_xml, "bumps-2d");
+  static const ModelPtr model = compile_model(bumps_mjcf(BumpsModel::two_d()), "bumps-2d");
   return model;
 }
 
