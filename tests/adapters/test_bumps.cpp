@@ -24,6 +24,23 @@ std::vector<double> trajectory(Bumps& env, std::uint64_t seed) {
   }
   return out;
 }
+
+// The fraction of `n` episodes the state expert succeeds in.
+template <class Bumps, class X>
+double expert_success_rate(int n, std::uint64_t seed) {
+  Bumps env;
+  X expert;
+  Rng rng(seed);
+  int success = 0;
+  for (int ep = 0; ep < n; ++ep) {
+    env.reset(rng);
+    Step<typename Bumps::Observation> st;
+    do st = env.step(expert(env.state()));
+    while (!st.done());
+    success += st.success;
+  }
+  return success / double(n);
+}
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -187,19 +204,8 @@ TEST_CASE("Bumps-1D: the state expert's success rate over 600 episodes is the sp
       predicted += p_layout * (1.0 / 3 + 1.0 / 3 + 1.0 / 3 * (1.0 / (b2 - b1 - 1)));
     }
   }
-  Bumps1D env;
-  Rng rng(3);
-  mujoco::Bumps1DExpert expert;
   const int n = 600;
-  int success = 0;
-  for (int ep = 0; ep < n; ++ep) {
-    env.reset(rng);
-    Step<Bumps1D::Observation> st;
-    do st = env.step(expert(env.state()));
-    while (!st.done());
-    success += st.success;
-  }
-  const double rate = success / double(n);
+  const double rate = expert_success_rate<Bumps1D, mujoco::Bumps1DExpert>(n, 3);
   const double sd = std::sqrt(predicted * (1 - predicted) / n);
   INFO("predicted " << predicted << ", measured " << rate);
   CHECK(predicted == Approx(0.8508).margin(1e-3));  // the same sum evaluated by hand (Python): 0.850813
@@ -364,19 +370,8 @@ TEST_CASE("Bumps-2D: the state expert's success rate over 600 episodes is the sp
       predicted += 1.0 / 16 / double(b2s.size()) * crossing / double(starts);
     }
   }
-  Bumps2D env;
-  Rng rng(13);
-  mujoco::Bumps2DExpert expert;
   const int n = 600;
-  int success = 0;
-  for (int ep = 0; ep < n; ++ep) {
-    env.reset(rng);
-    Step<Bumps2D::Observation> st;
-    do st = env.step(expert(env.state()));
-    while (!st.done());
-    success += st.success;
-  }
-  const double rate = success / double(n);
+  const double rate = expert_success_rate<Bumps2D, mujoco::Bumps2DExpert>(n, 13);
   const double sd = std::sqrt(predicted * (1 - predicted) / n);
   INFO("predicted " << predicted << ", measured " << rate);
   CHECK(predicted > 0.05);
