@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <map>
+#include <string>
 #include <vector>
 
 #include "cosil/adapters/mujoco/bumps_1d.hpp"
@@ -394,4 +395,29 @@ TEST_CASE("Bumps-2D: same seed, same trajectory; bad input is rejected", "[mujoc
   CHECK_THROWS_WITH(env.reset_layout(1, 1, 1, 1, 3, 3), Catch::Contains("must not be on a bump"));
   CHECK_THROWS_WITH(env.reset_layout(4, 0, 1, 1, 3, 3), Catch::Contains("x_g = 4"));
   CHECK_THROWS_WITH(Bumps2D(Bumps2D::Options{false, 2}), Catch::Contains("fixed_layout = 2"));
+}
+
+TEST_CASE("MuJoCo layer: compile errors, missing names and divergence become clear exceptions", "[mujoco]") {
+  CHECK_THROWS_AS(mujoco::compile_model("<mujoco><worldbody><body><geom type=\"nonsense\"/></body></worldbody></mujoco>",
+                                        "broken"),
+                  IoError);
+  CHECK_THROWS_WITH(mujoco::compile_model("<mujoco><worldbody>", "truncated"),
+                    Catch::Contains("model truncated does not compile"));
+  const mjModel* m = mujoco::bumps_1d_model().get();
+  CHECK_THROWS_WITH(mujoco::id_of(m, mjOBJ_JOINT, "slide:nowhere"), Catch::Contains("'slide:nowhere'"));
+  CHECK(mujoco::qpos_of(m, "slide:gripah-base-x") >= 0);
+  // A NaN in the state is reported as divergence, naming the domain. (MuJoCo's own warning would go to stdout and
+  // MUJOCO_LOG.TXT in the working directory; the test captures it instead, through MuJoCo's global hook.)
+  static std::string warning;
+  mju_user_warning = [](const char* msg) { warning = msg; };
+  auto d = mujoco::make_data(m);
+  d->qvel[0] = std::nan("");
+  mj_step(m, d.get());
+  mju_user_warning = nullptr;
+  CHECK_THAT(warning, Catch::Contains("QVEL"));
+  CHECK_THROWS_WITH(mujoco::check_stable(d.get(), "Bumps-1D"), Catch::Contains("Bumps-1D: the MuJoCo simulation diverged"));
+  // The model is shared: two environments, one mjModel.
+  Bumps1D a, b;
+  CHECK(a.model() == b.model());
+  CHECK(a.data() != b.data());
 }
