@@ -7,8 +7,10 @@
 //   live in mjData (mocap bodies, applied forces), so instances on different threads cannot disturb each other.
 // * MuJoCo failures become exceptions: a model that does not compile raises cosil::IoError with MuJoCo's own
 //   message; a name missing from the model raises cosil::Error naming it; a simulation that diverges (MuJoCo's
-//   bad-qpos/qvel/qacc warnings) raises cosil::Error naming the domain and the warning. MuJoCo's global error
-//   callback is never relied on: inputs are validated before they reach MuJoCo.
+//   bad-qpos/qvel/qacc warnings) raises cosil::Error naming the domain and the warning (MuJoCo's default warning
+//   handler also prints it and appends it to MUJOCO_LOG.TXT in the working directory; a program that wants
+//   otherwise sets MuJoCo's global mju_user_warning). MuJoCo's global error callback is never relied on: inputs
+//   are validated before they reach MuJoCo.
 #pragma once
 
 #include <mujoco/mujoco.h>
