@@ -116,7 +116,8 @@ TEST_CASE("LunarLander: reward is the change in shaping minus fuel; actions are 
   for (int k = 0; k < 5; ++k) {
     const auto out = sim.step(actions[k][0], actions[k][1]);
     REQUIRE_FALSE(out.done);
-    CHECK(out.reward == Approx(shaping(out.state) - shaping(prev) - fuel[k]).margin(1e-6));
+    // gym shapes with the double state; the float32 copies differ by ≤ 6e-8 per field, ≤ 1e-4 in the reward
+    CHECK(out.reward == Approx(shaping(out.state) - shaping(prev) - fuel[k]).margin(1e-4));
     prev = out.state;
   }
   // Clipping: (5, −9) acts exactly as (1, −1) from the same seed.

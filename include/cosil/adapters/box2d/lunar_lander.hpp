@@ -211,23 +211,23 @@ class LunarLanderSim {
 
     w.world.Step(float(1.0 / fps), velocity_iterations, position_iterations);
 
-    Outcome out;
+    // §4.4 item 5: the state, in double as gym computes it; the agent gets its float32 copy.
     const b2Vec2 p = w.lander->GetPosition();
     const b2Vec2 v = w.lander->GetLinearVelocity();
-    State& s = out.state;
-    s[0] = float((p.x - world_w / 2) / (world_w / 2));
-    s[1] = float((p.y - (helipad_y_ + leg_down / scale)) / (world_h / 2));
-    s[2] = float(v.x * (world_w / 2) / fps);
-    s[3] = float(v.y * (world_h / 2) / fps);
-    s[4] = float(w.lander->GetAngle());
-    s[5] = float(20.0 * w.lander->GetAngularVelocity() / fps);
-    s[6] = w.contacts.leg_contact[0] ? 1.0f : 0.0f;
-    s[7] = w.contacts.leg_contact[1] ? 1.0f : 0.0f;
+    const std::array<double, 8> x = {(p.x - world_w / 2) / (world_w / 2),
+                                     (p.y - (helipad_y_ + leg_down / scale)) / (world_h / 2),
+                                     v.x * (world_w / 2) / fps,
+                                     v.y * (world_h / 2) / fps,
+                                     w.lander->GetAngle(),
+                                     20.0 * w.lander->GetAngularVelocity() / fps,
+                                     w.contacts.leg_contact[0] ? 1.0 : 0.0,
+                                     w.contacts.leg_contact[1] ? 1.0 : 0.0};
+    Outcome out;
+    for (int k = 0; k < 8; ++k) out.state[k] = static_cast<float>(x[k]);
 
     // §4.4 item 6: potential-based shaping, minus the fuel.
-    const double shaping = -100 * std::sqrt(double(s[0]) * s[0] + double(s[1]) * s[1]) -
-                           100 * std::sqrt(double(s[2]) * s[2] + double(s[3]) * s[3]) - 100 * std::abs(double(s[4])) +
-                           10 * s[6] + 10 * s[7];
+    const double shaping = -100 * std::sqrt(x[0] * x[0] + x[1] * x[1]) - 100 * std::sqrt(x[2] * x[2] + x[3] * x[3]) -
+                           100 * std::abs(x[4]) + 10 * x[6] + 10 * x[7];
     double reward = has_shaping_ ? shaping - prev_shaping_ : 0.0;
     prev_shaping_ = shaping;
     has_shaping_ = true;
@@ -235,7 +235,7 @@ class LunarLanderSim {
     reward -= s_power * 0.03;
 
     // §4.4 item 7: crash or off-screen first, then rest (each overwrites the reward).
-    if (w.contacts.game_over || std::abs(s[0]) >= 1.0f) {
+    if (w.contacts.game_over || std::abs(x[0]) >= 1.0) {
       out.done = true;
       reward = -100;
     }
@@ -244,7 +244,7 @@ class LunarLanderSim {
       reward = +100;
     }
     out.reward = reward;
-    state_ = s;
+    state_ = out.state;
     return out;
   }
 
