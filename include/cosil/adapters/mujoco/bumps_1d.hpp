@@ -98,6 +98,7 @@ class Bumps1D {
     s_.x_g = x_g;
     s_.x_b1 = x_b1;
     s_.x_b2 = x_b2;
+    started_ = true;
     x_g0_ = s_.x_g;
     x_b10_ = s_.x_b1;
     x_b20_ = s_.x_b2;
@@ -119,7 +120,7 @@ class Bumps1D {
 
   Step<Observation> step(const int& action) {
     require(action >= 0 && action < ActionSpace::size, "Bumps-1D action", action, "must be in 0..3");
-    if (!started()) throw Error("Bumps-1D: step() called before reset()");
+    if (!started_) throw Error("Bumps-1D: step() called before reset()");
     last_move_steps_ = 0;
     int a = action;
     if (n_ == 0 && (a == LeftHard || a == RightHard)) a -= 1;  // §1.5 item 1: the first move is always soft
@@ -128,9 +129,8 @@ class Bumps1D {
     const bool hard = a == LeftHard || a == RightHard;
     const bool blocked = (dir < 0 && s_.x_g == 0) || (dir > 0 && s_.x_g == max_cell);  // item 3: a no-op
     if (!blocked) {
-      if (hard && push(dir)) {
-        // item 5/6: a logical push, no simulation
-      } else {
+      const bool pushed = hard && push(dir);  // items 5–6: a logical push, no simulation
+      if (!pushed) {
         s_.x_g += dir;
         move(dir, hard ? hard_stiffness : soft_stiffness);
         s_.theta = read_theta();
@@ -159,8 +159,6 @@ class Bumps1D {
   const mjData* data() const { return data_.get(); }
 
  private:
-  bool started() const { return x_b20_ > 0; }
-
   // §1.5 items 5–6: a hard move pushes the bump it touches in the right way.
   bool push(int dir) {
     for (int* bump : {&s_.x_b1, &s_.x_b2}) {
@@ -210,6 +208,7 @@ class Bumps1D {
   int x_g0_ = 0, x_b10_ = 0, x_b20_ = 0, n_ = 0;
   double stiffness_ = file_stiffness;  // a model parameter in the reference: persists until a simulated move
   int last_move_steps_ = 0;
+  bool started_ = false;
 };
 
 /// §1.7: to the left side of the right bump with the soft finger, then push it with the hard one.
