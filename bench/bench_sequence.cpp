@@ -11,7 +11,7 @@
 
 #include "bench_common.hpp"
 #include "cosil/core/rng.hpp"
-#include "cosil/memory/packed.hpp"
+#include "cosil/nn/packed.hpp"
 #include "cosil/nn/gru.hpp"
 #include "cosil/nn/init.hpp"
 #include "cosil/nn/lstm.hpp"
@@ -26,7 +26,7 @@ using S = float;
 
 struct Batch {
   std::vector<int> lengths;
-  memory::PackedLayout layout;
+  nn::PackedLayout layout;
   Matrix<S> obs, act, coef;
 };
 

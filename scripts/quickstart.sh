@@ -9,5 +9,5 @@ cmake --preset native >/dev/null
 cmake --build --preset native -j "$(nproc)" --target cosil_cli
 threads=$(nproc)
 [ "$threads" -gt 2 ] && threads=2
-exec build/native/examples/cosil train --domain car-flag --method cosil --seed 0 \
+exec build/native/apps/cosil train --domain car-flag --method cosil --seed 0 \
   --env-steps 8000 --updates-per-step 0.25 --threads "$threads" --out runs/quickstart "$@"

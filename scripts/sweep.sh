@@ -11,7 +11,7 @@ domain=$1 methods=$2 seeds=$3
 shift 3
 cmake --preset native >/dev/null
 cmake --build --preset native -j "$(nproc)" --target cosil_cli >/dev/null
-cosil=build/native/examples/cosil
+cosil=build/native/apps/cosil
 for method in $methods; do
   for seed in $seeds; do
     $cosil train --domain "$domain" --method "$method" --seed "$seed" --out "runs/sweep/$domain-$method-$seed" "$@"

@@ -46,12 +46,15 @@ endfunction()
 # GCC: "required for the satisfaction of 'Env<E>'"; Clang: "does not satisfy 'Env'".
 cosil_add_compile_fail_test(cf_not_an_env compile_fail/not_an_env.cpp "satisfaction of [^ ]*Env<|does not satisfy [^ ]*Env")
 cosil_add_compile_fail_test(cf_not_an_expert compile_fail/not_an_expert.cpp "satisfaction of [^ ]*Expert<|does not satisfy [^ ]*Expert")
+# A method with needs_expert (COSIL, DAgger) cannot train without an Expert of a PrivilegedEnv.
+cosil_add_compile_fail_test(cf_cosil_without_expert compile_fail/cosil_without_expert.cpp "needs_expert.*PrivilegedEnv.*Expert")
+cosil_add_compile_fail_test(cf_dagger_on_plain_env compile_fail/dagger_on_plain_env.cpp "satisfaction of [^ ]*Expert<|does not satisfy [^ ]*Expert")
 
-cosil_add_test(test_nn nn/test_fixtures.cpp nn/test_gradcheck.cpp nn/test_serialize.cpp)
-cosil_add_test(test_memory memory/test_packed.cpp)
+cosil_add_test(test_nn nn/test_fixtures.cpp nn/test_gradcheck.cpp nn/test_serialize.cpp nn/test_packed.cpp)
+
 cosil_add_test(test_replay replay/test_episode_replay.cpp)
 cosil_add_test(test_envs envs/test_car_flag.cpp envs/test_minigrid.cpp)
-cosil_add_test(test_learner learner/test_learner.cpp learner/test_update_reference.cpp)
+cosil_add_test(test_learner learner/test_learner.cpp learner/test_update_reference.cpp learner/test_methods.cpp learner/test_policy.cpp)
 # The allocation test replaces the global operator new; AddressSanitizer replaces it too, so the test is built
 # only without sanitizers (it runs in the README's test command and in CI's first stage).
 if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")

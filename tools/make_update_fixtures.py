@@ -1,7 +1,8 @@
 #!/usr/bin/python3
-"""Writes PyTorch references of ONE full learner update (tests/data/fixtures/update_*.txt): COSIL discrete
-(cross-entropy), COSIL continuous (squared distance) and recurrent SAC (continuous), on a tiny fixed batch of
-two whole episodes and tiny networks with random weights.
+"""Writes PyTorch references of ONE full learner update (tests/data/fixtures/update_*.txt) on a tiny fixed batch
+of two whole episodes and tiny networks with random weights: COSIL discrete with the cross-entropy, KL and total
+variation; COSIL continuous (squared distance); recurrent SAC and SAC-D; recurrent and Markovian TD3; DAgger
+discrete and continuous; Markovian COSIL.
 
 Run with Debian's python3-torch:   /usr/bin/python3 tools/make_update_fixtures.py    (not run by CI)
 
@@ -39,16 +40,28 @@ def write(name, arrays):
 
 
 class History(nn.Module):
-    def __init__(self, A):
+    """[ReLU(Linear(prev action)), ReLU(Linear(o))] -> LSTM; with markov=True (memory::None) there is no history
+    branch: a 0-wide output and no parameters."""
+
+    def __init__(self, A, markov=False):
         super().__init__()
-        self.act, self.obs = nn.Linear(A, EA), nn.Linear(OBS, EO)
-        self.rnn = nn.LSTM(EA + EO, H)
+        self.markov = markov
+        if not markov:
+            self.act, self.obs = nn.Linear(A, EA), nn.Linear(OBS, EO)
+            self.rnn = nn.LSTM(EA + EO, H)
+
+    def width(self):
+        return 0 if self.markov else H
 
     def forward(self, pa, o):  # (L, A), (L, OBS) -> (L, H)
+        if self.markov:
+            return o[:, :0]
         x = torch.cat([torch.relu(self.act(pa)), torch.relu(self.obs(o))], -1)
         return self.rnn(x.unsqueeze(1))[0].squeeze(1)
 
     def named(self, prefix):
+        if self.markov:
+            return {}
         return {f"{prefix}.action_embedder.0.weight": self.act.weight, f"{prefix}.action_embedder.0.bias": self.act.bias,
                 f"{prefix}.observation_embedder.0.weight": self.obs.weight, f"{prefix}.observation_embedder.0.bias": self.obs.bias,
                 f"{prefix}.memory.weight_ih_l0": self.rnn.weight_ih_l0, f"{prefix}.memory.weight_hh_l0": self.rnn.weight_hh_l0,
@@ -71,28 +84,29 @@ def mlp_named(layers, prefix):
 
 
 class Actor(nn.Module):
-    def __init__(self, A, discrete):
+    def __init__(self, A, discrete, markov=False, outputs=None):
         super().__init__()
-        self.history, self.shortcut = History(A), nn.Linear(OBS, EO)
-        self.mlp = mlp(H + EO, A if discrete else 2 * A)
+        self.history, self.shortcut = History(A, markov), nn.Linear(OBS, EO)
+        self.mlp = mlp(self.history.width() + EO, outputs if outputs else (A if discrete else 2 * A))
 
     def forward(self, pa, o):
         return run_mlp(self.mlp, torch.cat([self.history(pa, o), torch.relu(self.shortcut(o))], -1))
 
-    def named(self):
-        d = self.history.named("actor.history")
-        d["actor.shortcut.0.weight"], d["actor.shortcut.0.bias"] = self.shortcut.weight, self.shortcut.bias
-        d.update(mlp_named(self.mlp, "actor.mlp"))
+    def named(self, prefix="actor"):
+        d = self.history.named(f"{prefix}.history")
+        d[f"{prefix}.shortcut.0.weight"], d[f"{prefix}.shortcut.0.bias"] = self.shortcut.weight, self.shortcut.bias
+        d.update(mlp_named(self.mlp, f"{prefix}.mlp"))
         return d
 
 
 class Critic(nn.Module):
-    def __init__(self, A, discrete):
+    def __init__(self, A, discrete, markov=False):
         super().__init__()
         self.discrete = discrete
-        self.history = History(A)
+        self.history = History(A, markov)
         self.shortcut = nn.Linear(OBS + (0 if discrete else A), CS)
-        self.q = nn.ModuleList([mlp(H + CS, A if discrete else 1), mlp(H + CS, A if discrete else 1)])
+        w = self.history.width() + CS
+        self.q = nn.ModuleList([mlp(w, A if discrete else 1), mlp(w, A if discrete else 1)])
 
     def forward(self, pa, o, rows, act):  # Q_1, Q_2 at the slots `rows`
         h = self.history(pa, o)[rows]
@@ -108,17 +122,7 @@ class Critic(nn.Module):
         return d
 
 
-def case(name, discrete, cosil, seed):
-    g = torch.Generator().manual_seed(seed)
-    A = 3 if discrete else 1
-    actor, critic = Actor(A, discrete), Critic(A, discrete)
-    with torch.no_grad():
-        for p in list(actor.parameters()) + list(critic.parameters()):
-            p.copy_(torch.randn(p.shape, generator=g) * 0.5)
-    target = Critic(A, discrete)
-    target.load_state_dict(critic.state_dict())
-    log_alpha = torch.tensor([0.2], requires_grad=True)
-    # episodes
+def make_episodes(g, A, discrete):
     eps_data = []
     for T in LENGTHS:
         e = {"o": torch.randn(T + 1, OBS, generator=g), "r": torch.randn(T, generator=g),
@@ -143,6 +147,28 @@ def case(name, discrete, cosil, seed):
         for key in ("o", "r", "d", "a", "mu", "eps", "a_idx", "mu_idx"):
             if key in e:
                 arrays[f"episode{k}.{key}"] = e[key].reshape(e[key].shape[0], -1)
+    return eps_data, arrays
+
+
+def randomise(g, modules):
+    with torch.no_grad():
+        for m in modules:
+            for p in m.parameters():
+                p.copy_(torch.randn(p.shape, generator=g) * 0.5)
+
+
+def case(name, discrete, cosil, seed, reg=None, markov=False):
+    """The soft actor-critic family: reg = 'ce' | 'kl' | 'tv' (discrete COSIL), 'sq' (continuous COSIL) or
+    'entropy' (SAC / SAC-D)."""
+    reg = reg or (("ce" if discrete else "sq") if cosil else "entropy")
+    g = torch.Generator().manual_seed(seed)
+    A = 3 if discrete else 1
+    actor, critic = Actor(A, discrete, markov), Critic(A, discrete, markov)
+    randomise(g, [actor, critic])
+    target = Critic(A, discrete, markov)
+    target.load_state_dict(critic.state_dict())
+    log_alpha = torch.tensor([0.2], requires_grad=True)
+    eps_data, arrays = make_episodes(g, A, discrete)
     before = {**actor.named(), **critic.named("critic")}
     for key, p in before.items():
         arrays["before." + key] = p.detach().clone().reshape(p.shape[0], -1)
@@ -155,15 +181,20 @@ def case(name, discrete, cosil, seed):
         if discrete:
             probs = torch.softmax(x, -1)
             logp = torch.log(torch.clamp(probs, min=1e-8))
-            reg = -(e["mu"] * logp).sum(-1) if cosil else (probs * logp).sum(-1)
-            return {"probs": probs, "reg": reg}
+            if reg in ("ce", "kl"):  # KL(mu || pi) of a one-hot expert equals the cross-entropy (0 log 0 = 0)
+                r = -(e["mu"] * logp).sum(-1)
+            elif reg == "tv":  # max_a |mu(a) - pi(a)| = 1 - pi(a*) for a one-hot expert
+                r = (e["mu"] - probs).abs().max(-1).values
+            else:
+                r = (probs * logp).sum(-1)
+            return {"probs": probs, "reg": r}
         mean, ls = x[:, :A], torch.clamp(x[:, A:], -20, 2)
         std = torch.exp(ls)
         u = mean + std * e["eps"]
         act = torch.tanh(u)
         logp = (torch.distributions.Normal(mean, std).log_prob(u) - torch.log(1 - act * act + 1e-6)).sum(-1)
-        reg = ((e["mu"] - torch.tanh(mean)) ** 2).mean(-1) if cosil else logp
-        return {"act": act, "reg": reg}
+        r = ((e["mu"] - torch.tanh(mean)) ** 2).mean(-1) if cosil else logp
+        return {"act": act, "reg": r}
 
     # 1. one actor pass; 2. targets with the target critic at the next slots
     pis = [policy(e) for e in eps_data]
@@ -232,8 +263,110 @@ def case(name, discrete, cosil, seed):
     write(name, arrays)
 
 
+def td3_case(name, seed, markov=False):
+    """Recurrent (or Markovian) TD3, section 2.7: smoothed target action from the TARGET actor, min of both target
+    heads; critic step; actor step on -min(Q1, Q2) through the updated critic; Polyak of both targets."""
+    g = torch.Generator().manual_seed(seed)
+    A = 1
+    actor, critic = Actor(A, False, markov, outputs=A), Critic(A, False, markov)
+    randomise(g, [actor, critic])
+    actor_t, target = Actor(A, False, markov, outputs=A), Critic(A, False, markov)
+    actor_t.load_state_dict(actor.state_dict())
+    target.load_state_dict(critic.state_dict())
+    eps_data, arrays = make_episodes(g, A, False)  # "eps" = the standard-normal draws z of the smoothing noise
+    before = {**actor.named(), **critic.named("critic")}
+    for key, p in before.items():
+        arrays["before." + key] = p.detach().clone().reshape(p.shape[0], -1)
+    n0 = sum(LENGTHS)
+    ys = []
+    with torch.no_grad():
+        for e in eps_data:
+            T = e["r"].shape[0]
+            nxt = slice(1, T + 1)
+            noise = torch.clamp(TD3_TARGET_NOISE * e["eps"][nxt], -TD3_NOISE_CLIP, TD3_NOISE_CLIP)
+            a2 = torch.clamp(torch.tanh(actor_t(e["pa"], e["o"])[nxt]) + noise, -1, 1)
+            q1, q2 = target(e["pa"], e["o"], nxt, a2)
+            ys.append(e["r"] + GAMMA * (1 - e["d"]) * torch.min(q1, q2).squeeze(-1))
+    critic_opt = torch.optim.Adam(critic.parameters(), lr=LR)
+    loss_q, qsum = 0, 0
+    for e, y in zip(eps_data, ys):
+        T = e["r"].shape[0]
+        q1, q2 = critic(e["pa"], e["o"], slice(0, T), e["a"])
+        q1, q2 = q1.squeeze(-1), q2.squeeze(-1)
+        loss_q = loss_q + (((q1 - y) ** 2) + ((q2 - y) ** 2)).sum()
+        qsum = qsum + torch.min(q1, q2).detach().sum()
+    loss_q = loss_q / n0
+    critic_opt.zero_grad()
+    loss_q.backward()
+    critic_opt.step()
+    critic.requires_grad_(False)
+    actor_opt = torch.optim.Adam(actor.parameters(), lr=LR)
+    loss_pi = 0
+    for e in eps_data:
+        T = e["r"].shape[0]
+        now = slice(0, T)
+        a = torch.tanh(actor(e["pa"], e["o"])[now])
+        q1, q2 = critic(e["pa"], e["o"], now, a)
+        loss_pi = loss_pi - torch.min(q1, q2).sum()
+    loss_pi = loss_pi / n0
+    actor_opt.zero_grad()
+    loss_pi.backward()
+    actor_opt.step()
+    critic.requires_grad_(True)
+    with torch.no_grad():
+        for tp, p in list(zip(target.parameters(), critic.parameters())) + list(zip(actor_t.parameters(), actor.parameters())):
+            tp.mul_(1 - TAU).add_(p, alpha=TAU)
+    after = {**actor.named(), **critic.named("critic"), **target.named("critic_target"), **actor_t.named("actor_target")}
+    for key, p in after.items():
+        arrays["after." + key] = p.detach().clone().reshape(p.shape[0], -1)
+    arrays["critic_loss"] = [[loss_q.item()]]
+    arrays["actor_loss"] = [[loss_pi.item()]]
+    arrays["q"] = [[(qsum / n0).item()]]
+    write(name, arrays)
+
+
+def dagger_case(name, discrete, seed):
+    """DAgger, section 2.8: one Adam step on <D(mu_t, pi_t)> over the valid transition slots (masked, aligned)."""
+    g = torch.Generator().manual_seed(seed)
+    A = 3 if discrete else 1
+    actor = Actor(A, discrete)
+    randomise(g, [actor])
+    eps_data, arrays = make_episodes(g, A, discrete)
+    for key, p in actor.named().items():
+        arrays["before." + key] = p.detach().clone().reshape(p.shape[0], -1)
+    n0 = sum(LENGTHS)
+    opt = torch.optim.Adam(actor.parameters(), lr=LR)
+    loss = 0
+    for e in eps_data:
+        T = e["r"].shape[0]
+        x = actor(e["pa"], e["o"])[:T]
+        if discrete:
+            logp = torch.log(torch.clamp(torch.softmax(x, -1), min=1e-8))
+            loss = loss - (e["mu"][:T] * logp).sum()
+        else:
+            loss = loss + ((e["mu"][:T] - torch.tanh(x[:, :A])) ** 2).mean(-1).sum()
+    loss = loss / n0
+    opt.zero_grad()
+    loss.backward()
+    opt.step()
+    for key, p in actor.named().items():
+        arrays["after." + key] = p.detach().clone().reshape(p.shape[0], -1)
+    arrays["bc_loss"] = [[loss.item()]]
+    write(name, arrays)
+
+
+TD3_TARGET_NOISE, TD3_NOISE_CLIP = 0.2, 0.5
+
 if __name__ == "__main__":
     os.makedirs(OUT, exist_ok=True)
     case("cosil_discrete", discrete=True, cosil=True, seed=1)
     case("cosil_continuous", discrete=False, cosil=True, seed=2)
     case("sac_continuous", discrete=False, cosil=False, seed=3)
+    case("sac_discrete", discrete=True, cosil=False, seed=4)
+    case("cosil_discrete_kl", discrete=True, cosil=True, seed=5, reg="kl")
+    case("cosil_discrete_tv", discrete=True, cosil=True, seed=6, reg="tv")
+    case("cosil_continuous_markov", discrete=False, cosil=True, seed=7, markov=True)
+    td3_case("td3", seed=8)
+    td3_case("td3_markov", seed=9, markov=True)
+    dagger_case("dagger_discrete", discrete=True, seed=10)
+    dagger_case("dagger_continuous", discrete=False, seed=11)

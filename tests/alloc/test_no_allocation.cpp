@@ -8,7 +8,12 @@
 #include <cstdlib>
 #include <new>
 
+#include <filesystem>
+
+#include "cosil/learner/dagger.hpp"
 #include "cosil/learner/learner.hpp"
+#include "cosil/learner/policy.hpp"
+#include "cosil/learner/td3.hpp"
 #include "cosil/replay/episode_replay.hpp"
 
 namespace {
@@ -61,11 +66,21 @@ long allocations_per_update(int threads) {
     replay.add(ep);
   }
   cosil::EpisodeBatch<float> batch;
-  replay.pack_episodes({0, 1, 2, 3, 4, 5, 5, 2}, batch);
+  const std::vector<std::size_t> picks{0, 1, 2, 3, 4, 5, 5, 2};
+  // whole episodes: one packed batch; transitions (the Markovian methods): a fresh sample each time, so the
+  // sampler is counted too
+  auto fill = [&] {
+    if constexpr (Agent::sampling == cosil::Sampling::transitions) replay.sample_transitions(16, rng, batch);
+  };
+  replay.pack_episodes(picks, batch);
+  fill();
   agent.update(batch);  // the first call sizes the workspaces
   agent.update(batch);
   const long before = allocations.load();
-  for (int k = 0; k < 3; ++k) agent.update(batch);
+  for (int k = 0; k < 3; ++k) {
+    fill();
+    agent.update(batch);
+  }
   const long count = allocations.load() - before;
   cosil::nn::set_num_threads(1);
   return count;
@@ -81,6 +96,45 @@ TEST_CASE("a full COSIL update allocates nothing after the first call (continuou
 TEST_CASE("a full update allocates nothing after the first call (discrete SAC, GRU, Minigrid CNN)", "[alloc]") {
   using Agent = cosil::Learner<cosil::Entropy, cosil::Discrete<3>, cosil::memory::Gru<128>>;
   CHECK(allocations_per_update<Agent, cosil::ObservationSpace<std::uint8_t, 7, 7, 3>, cosil::Discrete<3>>(1) == 0);
+}
+
+TEST_CASE("TD3, DAgger and the Markovian updates allocate nothing after the first call", "[alloc]") {
+  using Obs = cosil::ObservationSpace<float, 3>;
+  using Td3 = cosil::Td3<cosil::Box<1>, cosil::memory::Lstm<128>>;
+  CHECK(allocations_per_update<Td3, Obs, cosil::Box<1>>(1) == 0);
+  CHECK(allocations_per_update<Td3, Obs, cosil::Box<1>>(2) == 0);
+  using Dagger = cosil::Dagger<cosil::CrossEntropy, cosil::Discrete<3>, cosil::memory::Lstm<128>>;
+  CHECK(allocations_per_update<Dagger, Obs, cosil::Discrete<3>>(1) == 0);
+  using DaggerC = cosil::Dagger<cosil::SquaredDistance, cosil::Box<1>, cosil::memory::Gru<128>>;
+  CHECK(allocations_per_update<DaggerC, Obs, cosil::Box<1>>(1) == 0);
+  using MarkovSac = cosil::Learner<cosil::Entropy, cosil::Box<1>, cosil::memory::None>;
+  CHECK(allocations_per_update<MarkovSac, Obs, cosil::Box<1>>(1) == 0);
+  using MarkovTd3 = cosil::Td3<cosil::Box<1>, cosil::memory::None>;
+  CHECK(allocations_per_update<MarkovTd3, Obs, cosil::Box<1>>(1) == 0);
+}
+
+TEST_CASE("Policy::step allocates nothing after the first call", "[alloc][policy]") {
+  using Obs = cosil::ObservationSpace<float, 3>;
+  using Agent = cosil::Learner<cosil::SquaredDistance, cosil::Box<1>, cosil::memory::Lstm<128>>;
+  const auto path = std::filesystem::temp_directory_path() / "cosil_alloc_policy.cosil";
+  {
+    Agent agent = Agent::for_observations<Obs>(cosil::LearnerConfig{}, 3);
+    agent.save_policy(path);
+  }
+  auto policy = cosil::Policy<cosil::Box<1>, cosil::memory::Lstm<128>>::load<Obs>(path);
+  std::filesystem::remove(path);
+  Obs::Observation o{0.1f, -0.2f, 0.3f};
+  policy.step(o);  // sizes the workspaces
+  policy.reset();
+  const long before = allocations.load();
+  float sum = 0;
+  for (int t = 0; t < 50; ++t) {
+    o[0] = static_cast<float>(t) / 50;
+    sum += policy.step(o)[0];
+  }
+  policy.reset();
+  CHECK(allocations.load() - before == 0);
+  CHECK(std::isfinite(sum));
 }
 
 TEST_CASE("the counting allocator does count (so a zero above means something)", "[alloc]") {

@@ -31,6 +31,68 @@ struct CueEnv {
 
 inline int cue_expert(const int& cue) { return cue; }
 
+/// The cue task with the cue shown at both steps: fully observable, so a Markovian policy can solve it.
+struct FullCueEnv {
+  using ActionSpace = Discrete<2>;
+  using ObservationSpace = cosil::ObservationSpace<float, 2>;
+  using State = int;
+
+  ObservationSpace::Observation reset(Rng& rng) {
+    cue_ = static_cast<int>(rng.below(2));
+    t_ = 0;
+    return {cue_ ? 1.0f : -1.0f, 0.0f};
+  }
+  Step<ObservationSpace::Observation> step(const int& action) {
+    ++t_;
+    const bool last = t_ == 2;
+    const double reward = last ? (action == cue_ ? 1.0 : -1.0) : 0.0;
+    return {{cue_ ? 1.0f : -1.0f, static_cast<float>(t_)}, reward, last, false, last && reward > 0};
+  }
+  int episode_limit() const { return 2; }
+  State state() const { return cue_; }
+
+ private:
+  int cue_ = 0, t_ = 0;
+};
+
+/// The cue task without a state(): a plain Env, for the methods that need no expert.
+struct PlainCueEnv : private CueEnv {
+  using CueEnv::ActionSpace;
+  using CueEnv::episode_limit;
+  using CueEnv::ObservationSpace;
+  using CueEnv::reset;
+  using CueEnv::step;
+};
+
+/// Information gathering: a goal side (0 or 1) is hidden; action 2 "looks" (−0.1, the goal is shown in the next
+/// observation), action 0 or 1 commits (+1 and success if it is the goal, −1 otherwise; the episode ends). The
+/// state expert knows the goal and commits at once, so it never looks: an imitator that cannot see the goal
+/// can only guess (success ≈ 0.5), while the best policy looks first (success 1). 4 steps.
+struct LookEnv {
+  using ActionSpace = Discrete<3>;
+  using ObservationSpace = cosil::ObservationSpace<float, 2>;  // [goal shown (±1) or 0, time]
+  using State = int;
+
+  ObservationSpace::Observation reset(Rng& rng) {
+    goal_ = static_cast<int>(rng.below(2));
+    t_ = 0;
+    return {0.0f, 0.0f};
+  }
+  Step<ObservationSpace::Observation> step(const int& action) {
+    ++t_;
+    if (action == 2) return {{goal_ ? 1.0f : -1.0f, static_cast<float>(t_)}, -0.1, false, t_ >= 4, false};
+    const bool right = action == goal_;
+    return {{0.0f, static_cast<float>(t_)}, right ? 1.0 : -1.0, true, false, right};
+  }
+  int episode_limit() const { return 4; }
+  State state() const { return goal_; }
+
+ private:
+  int goal_ = 0, t_ = 0;
+};
+
+inline int look_expert(const int& goal) { return goal; }
+
 /// A 1-D point must reach one side, x·goal ≥ 0.5; the side is shown at t = 0 only ([x, cue]), so a policy
 /// must remember it. Continuous action in [-1, 1], 0.1 per step; 20 steps.
 struct HiddenGoalEnv {
@@ -49,6 +111,32 @@ struct HiddenGoalEnv {
     ++t_;
     const bool reached = x_ * goal_ >= 0.5f, wrong = x_ * goal_ <= -0.5f;
     return {{x_, 0.0f}, reached ? 1.0 : wrong ? -1.0 : -0.01, reached || wrong, !reached && !wrong && t_ >= 20, reached};
+  }
+  int episode_limit() const { return 20; }
+  State state() const { return {x_, goal_}; }
+
+ private:
+  float x_ = 0.0f, goal_ = 1.0f;
+  int t_ = 0;
+};
+
+/// HiddenGoalEnv with the goal side shown at every step (fully observable, continuous).
+struct VisibleGoalEnv {
+  using ActionSpace = Box<1>;
+  using ObservationSpace = cosil::ObservationSpace<float, 2>;
+  using State = std::array<float, 2>;
+
+  ObservationSpace::Observation reset(Rng& rng) {
+    x_ = 0.0f;
+    goal_ = rng.below(2) ? 1.0f : -1.0f;
+    t_ = 0;
+    return {x_, goal_};
+  }
+  Step<ObservationSpace::Observation> step(const ActionSpace::Action& a) {
+    x_ += 0.1f * ActionSpace::clip(a)[0];
+    ++t_;
+    const bool reached = x_ * goal_ >= 0.5f, wrong = x_ * goal_ <= -0.5f;
+    return {{x_, goal_}, reached ? 1.0 : wrong ? -1.0 : -0.01, reached || wrong, !reached && !wrong && t_ >= 20, reached};
   }
   int episode_limit() const { return 20; }
   State state() const { return {x_, goal_}; }

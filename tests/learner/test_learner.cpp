@@ -176,7 +176,16 @@ TEST_CASE("same seed, same build: identical training runs", "[learner]") {
     auto tc = micro_train(20, 7);
     tc.eval_interval = 1;
     Trainer trainer(agent, env, eval_env, expert, tc);
-    for (const auto& e : trainer.run().evaluations) returns[k].push_back(e.mean_return + e.critic_loss + e.alpha);
+    for (const auto& e : trainer.run().evaluations) {
+      returns[k].push_back(e.mean_return);
+      returns[k].insert(returns[k].end(), e.statistics.begin(), e.statistics.end());
+    }
   }
-  CHECK(returns[0] == returns[1]);
+  REQUIRE(returns[0].size() >= 2 * 5);  // at least two evaluations: the return and the 4 statistics each
+  REQUIRE(returns[0].size() == returns[1].size());
+  for (std::size_t i = 0; i < returns[0].size(); ++i) {
+    INFO("value " << i);
+    if (std::isnan(returns[0][i])) CHECK(std::isnan(returns[1][i]));  // no update before the first evaluation
+    else CHECK(returns[0][i] == returns[1][i]);
+  }
 }

@@ -1,8 +1,11 @@
 // One full update against PyTorch (tools/make_update_fixtures.py): losses, the α statistic and every parameter
-// of actor, critic and target critic after the update, for COSIL discrete, COSIL continuous and recurrent SAC.
+// of every network after the update, for COSIL (cross-entropy, KL, total variation; squared distance; Markovian),
+// recurrent SAC and SAC-D, recurrent and Markovian TD3, and DAgger (discrete and continuous).
 #include <catch2/catch.hpp>
 
+#include "cosil/learner/dagger.hpp"
 #include "cosil/learner/learner.hpp"
+#include "cosil/learner/td3.hpp"
 #include "cosil/replay/episode_replay.hpp"
 #include "support/fixture.hpp"
 
@@ -46,24 +49,19 @@ void compare(const nn::ParameterList<S>& list, const test::Fixture& fx, double t
   }
 }
 
-template <class Agent, class S = typename Agent::Scalar>
-void check_update(const std::string& name) {
-  constexpr bool discrete = Agent::discrete;
-  const test::Fixture fx(name);
-  Agent agent(ObservationShape{2, {}}, tiny_config(Agent::is_cosil), 0);
-  load(agent.actor_parameters(), fx, "before");
-  load(agent.critic_parameters(), fx, "before");
-  load(agent.target_parameters(), fx, "before", "critic_target", "critic");
-  agent.set_alpha(std::exp(fx["before.log_alpha"](0, 0)));
-  using Replay = EpisodeReplay<ObservationSpace<float, 2>, typename Agent::Space>;
+/// The fixture's two episodes, packed as one batch; `noise` gets the per-slot standard-normal draws (continuous).
+template <class Space, class S>
+void fixture_batch(const test::Fixture& fx, EpisodeBatch<S>& batch, nn::Matrix<S>& noise) {
+  constexpr bool discrete = Space::is_discrete;
+  using Replay = EpisodeReplay<ObservationSpace<float, 2>, Space>;
   Replay replay(100);
-  std::vector<Eigen::MatrixXd> noise;
+  std::vector<Eigen::MatrixXd> draws;
   for (int e = 0; e < 2; ++e) {
     const std::string p = "episode" + std::to_string(e) + ".";
     const auto o = fx[p + "o"], r = fx[p + "r"], d = fx[p + "d"];
     const int T = static_cast<int>(r.rows());  // r and d are stored one value per row
     auto action = [&](const std::string& key, int t) {
-      typename Agent::Action a{};
+      typename Space::Action a{};
       if constexpr (discrete) a = static_cast<int>(fx[p + key + "_idx"](t, 0));
       else a[0] = static_cast<float>(fx[p + key](t, 0));
       return a;
@@ -73,24 +71,80 @@ void check_update(const std::string& name) {
     for (int t = 0; t < T; ++t)
       ep.record(action("a", t), r(t, 0), d(t, 0) > 0.5, {static_cast<float>(o(t + 1, 0)), static_cast<float>(o(t + 1, 1))}, action("mu", t + 1));
     replay.add(ep);
-    if (!discrete) noise.push_back(fx[p + "eps"]);
+    if (!discrete) draws.push_back(fx[p + "eps"]);
   }
-  EpisodeBatch<S> batch;
   replay.pack_episodes({0, 1}, batch);
-  nn::Matrix<S> eps(1, batch.observation_slots);
+  noise.setZero(1, batch.observation_slots);
   if (!discrete)
     for (int rank = 0; rank < 2; ++rank)
       for (int k = 0; k < batch.layout.sorted_length(rank); ++k)
-        eps(0, batch.layout.column(k, rank)) = static_cast<S>(noise[static_cast<std::size_t>(batch.layout.original(rank))](k, 0));
-  const UpdateStats stats = agent.update(batch, discrete ? nullptr : &eps);
-  const double tol = sizeof(S) == 4 ? 1e-5 : 1e-10;
-  CHECK(stats.critic_loss == Approx(fx["critic_loss"](0, 0)).epsilon(tol));
-  CHECK(stats.actor_loss == Approx(fx["actor_loss"](0, 0)).epsilon(tol));
-  CHECK(stats.regulariser == Approx(fx["statistic"](0, 0)).epsilon(tol));
+        noise(0, batch.layout.column(k, rank)) = static_cast<S>(draws[static_cast<std::size_t>(batch.layout.original(rank))](k, 0));
+}
+
+template <class S>
+double tolerance() {
+  return sizeof(S) == 4 ? 1e-5 : 1e-10;
+}
+
+template <class Agent, class S = typename Agent::Scalar>
+void check_update(const std::string& name) {
+  constexpr bool discrete = Agent::discrete;
+  const test::Fixture fx(name);
+  Agent agent(ObservationShape{2, {}}, tiny_config(Agent::is_cosil), 0);
+  load(agent.actor_parameters(), fx, "before");
+  load(agent.critic_parameters(), fx, "before");
+  load(agent.target_parameters(), fx, "before", "critic_target", "critic");
+  agent.set_alpha(std::exp(fx["before.log_alpha"](0, 0)));
+  EpisodeBatch<S> batch;
+  nn::Matrix<S> eps;
+  fixture_batch<typename Agent::Space>(fx, batch, eps);
+  const Statistics stats = agent.update(batch, discrete ? nullptr : &eps);
+  const double tol = tolerance<S>();
+  CHECK(stats["critic_loss"] == Approx(fx["critic_loss"](0, 0)).epsilon(tol));
+  CHECK(stats["actor_loss"] == Approx(fx["actor_loss"](0, 0)).epsilon(tol));
+  // the fixture's statistic is ⟨R⟩: ⟨D⟩ for COSIL, ⟨log π⟩ = −⟨H⟩ for SAC
+  if constexpr (Agent::is_cosil) CHECK(stats["divergence"] == Approx(fx["statistic"](0, 0)).epsilon(tol));
+  else CHECK(-stats["entropy"] == Approx(fx["statistic"](0, 0)).epsilon(tol));
   CHECK(std::log(agent.alpha()) == Approx(fx["after.log_alpha"](0, 0)).epsilon(tol));
   compare(agent.actor_parameters(), fx, tol);
   compare(agent.critic_parameters(), fx, tol);
   compare(agent.target_parameters(), fx, tol);
+}
+
+template <class Agent, class S = typename Agent::Scalar>
+void check_td3(const std::string& name) {
+  const test::Fixture fx(name);
+  Agent agent(ObservationShape{2, {}}, tiny_config(false), 0);
+  load(agent.actor_parameters(), fx, "before");
+  load(agent.critic_parameters(), fx, "before");
+  load(agent.actor_target_parameters(), fx, "before", "actor_target", "actor");
+  load(agent.critic_target_parameters(), fx, "before", "critic_target", "critic");
+  EpisodeBatch<S> batch;
+  nn::Matrix<S> z;
+  fixture_batch<typename Agent::Space>(fx, batch, z);
+  const Statistics stats = agent.update(batch, &z);
+  const double tol = tolerance<S>();
+  CHECK(stats["critic_loss"] == Approx(fx["critic_loss"](0, 0)).epsilon(tol));
+  CHECK(stats["actor_loss"] == Approx(fx["actor_loss"](0, 0)).epsilon(tol));
+  CHECK(stats["q"] == Approx(fx["q"](0, 0)).epsilon(tol));
+  compare(agent.actor_parameters(), fx, tol);
+  compare(agent.critic_parameters(), fx, tol);
+  compare(agent.actor_target_parameters(), fx, tol);
+  compare(agent.critic_target_parameters(), fx, tol);
+}
+
+template <class Agent, class S = typename Agent::Scalar>
+void check_dagger(const std::string& name) {
+  const test::Fixture fx(name);
+  Agent agent(ObservationShape{2, {}}, tiny_config(true), 0);
+  load(agent.actor_parameters(), fx, "before");
+  EpisodeBatch<S> batch;
+  nn::Matrix<S> unused;
+  fixture_batch<typename Agent::Space>(fx, batch, unused);
+  const Statistics stats = agent.update(batch);
+  const double tol = tolerance<S>();
+  CHECK(stats["bc_loss"] == Approx(fx["bc_loss"](0, 0)).epsilon(tol));
+  compare(agent.actor_parameters(), fx, tol);
 }
 }  // namespace
 
@@ -107,4 +161,38 @@ TEST_CASE("one COSIL update (continuous, squared distance) matches PyTorch", "[l
 TEST_CASE("one recurrent SAC update (continuous) matches PyTorch", "[learner][fixture]") {
   check_update<Learner<Entropy, Box<1>, memory::Lstm<4>, double>>("update_sac_continuous");
   check_update<Learner<Entropy, Box<1>, memory::Lstm<4>, float>>("update_sac_continuous");
+}
+
+TEST_CASE("one SAC-D update (discrete SAC) matches PyTorch", "[learner][fixture]") {
+  check_update<Learner<Entropy, Discrete<3>, memory::Lstm<4>, double>>("update_sac_discrete");
+  check_update<Learner<Entropy, Discrete<3>, memory::Lstm<4>, float>>("update_sac_discrete");
+}
+
+TEST_CASE("one COSIL update with the KL and total-variation divergences matches PyTorch", "[learner][fixture][divergence]") {
+  check_update<Learner<Kl, Discrete<3>, memory::Lstm<4>, double>>("update_cosil_discrete_kl");
+  check_update<Learner<Kl, Discrete<3>, memory::Lstm<4>, float>>("update_cosil_discrete_kl");
+  check_update<Learner<TotalVariation, Discrete<3>, memory::Lstm<4>, double>>("update_cosil_discrete_tv");
+  check_update<Learner<TotalVariation, Discrete<3>, memory::Lstm<4>, float>>("update_cosil_discrete_tv");
+}
+
+TEST_CASE("one Markovian COSIL update (memory::None) matches PyTorch", "[learner][fixture][markov]") {
+  check_update<Learner<SquaredDistance, Box<1>, memory::None, double>>("update_cosil_continuous_markov");
+  check_update<Learner<SquaredDistance, Box<1>, memory::None, float>>("update_cosil_continuous_markov");
+}
+
+TEST_CASE("one recurrent TD3 update matches PyTorch", "[learner][fixture][td3]") {
+  check_td3<Td3<Box<1>, memory::Lstm<4>, double>>("update_td3");
+  check_td3<Td3<Box<1>, memory::Lstm<4>, float>>("update_td3");
+}
+
+TEST_CASE("one Markovian TD3 update matches PyTorch", "[learner][fixture][td3][markov]") {
+  check_td3<Td3<Box<1>, memory::None, double>>("update_td3_markov");
+  check_td3<Td3<Box<1>, memory::None, float>>("update_td3_markov");
+}
+
+TEST_CASE("one DAgger update matches PyTorch (discrete and continuous)", "[learner][fixture][dagger]") {
+  check_dagger<Dagger<CrossEntropy, Discrete<3>, memory::Lstm<4>, double>>("update_dagger_discrete");
+  check_dagger<Dagger<CrossEntropy, Discrete<3>, memory::Lstm<4>, float>>("update_dagger_discrete");
+  check_dagger<Dagger<SquaredDistance, Box<1>, memory::Lstm<4>, double>>("update_dagger_continuous");
+  check_dagger<Dagger<SquaredDistance, Box<1>, memory::Lstm<4>, float>>("update_dagger_continuous");
 }

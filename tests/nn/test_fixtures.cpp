@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "cosil/memory/packed.hpp"
+#include "cosil/nn/packed.hpp"
 #include "cosil/nn/adam.hpp"
 #include "cosil/nn/encoder.hpp"
 #include "cosil/nn/gru.hpp"
@@ -137,21 +137,21 @@ void check_recurrent_fixture(const std::string& name, Layer layer, int threads) 
   const Eigen::MatrixXd len = fx["lengths"];
   std::vector<int> lengths;
   for (long j = 0; j < len.cols(); ++j) lengths.push_back(static_cast<int>(len(0, j)));
-  const memory::PackedLayout layout(lengths);
+  const nn::PackedLayout layout(lengths);
   const int T = 6;
   const Matrix<S> Xpad = fx.columns<S>("x"), Cpad = fx.columns<S>("c");
   Matrix<S> X(Xpad.rows(), layout.total()), C(Cpad.rows(), layout.total());
-  memory::pack(layout, Xpad, X);
-  memory::pack(layout, Cpad, C);
+  nn::pack(layout, Xpad, X);
+  nn::pack(layout, Cpad, C);
   RecurrentWorkspace<S> ws;
   layer.forward(layout, X, ws);
   Matrix<S> Ypad(Cpad.rows(), Cpad.cols());
-  memory::unpack(layout, layer.output(ws), T, Ypad);
+  nn::unpack(layout, layer.output(ws), T, Ypad);
   CHECK(max_error(Ypad, fx.columns<double>("y")) <= test::fixture_tolerance<S>());
   Matrix<S> dX(X.rows(), X.cols()), dXpad(Xpad.rows(), Xpad.cols());
   MutRef<S> dx = dX;
   layer.backward(layout, X, ws, C, &dx);
-  memory::unpack(layout, dX, T, dXpad);
+  nn::unpack(layout, dX, T, dXpad);
   CHECK(max_error(dXpad, fx.columns<double>("grad_x")) <= test::fixture_tolerance<S>());
   CHECK(max_error(layer.weight_ih().grad, fx["grad_weight_ih_l0"]) <= test::fixture_tolerance<S>());
   CHECK(max_error(layer.weight_hh().grad, fx["grad_weight_hh_l0"]) <= test::fixture_tolerance<S>());

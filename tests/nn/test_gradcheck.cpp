@@ -3,7 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include "cosil/core/rng.hpp"
-#include "cosil/memory/packed.hpp"
+#include "cosil/nn/packed.hpp"
 #include "cosil/nn/encoder.hpp"
 #include "cosil/nn/gradcheck.hpp"
 #include "cosil/nn/gru.hpp"
@@ -160,16 +160,16 @@ void check_recurrent(Layer& layer, const std::vector<int>& lengths, int threads)
   Rng rng(5);
   init_recurrent(layer, rng);
   for (auto* p : {&layer.bias_ih(), &layer.bias_hh()}) p->value = random_matrix(p->value.rows(), 1, rng, 0.3);
-  const memory::PackedLayout layout(lengths);
+  const nn::PackedLayout layout(lengths);
   const int T = layout.steps(), B = layout.sequences();
   const Index in = layer.in(), H = layer.hidden();
   M Xpad = random_matrix(in, T * B, rng);
   const M Cpad = random_matrix(H, T * B, rng);
   M X(in, layout.total()), C(H, layout.total());
-  memory::pack(layout, Cpad, C);
+  nn::pack(layout, Cpad, C);
   RecurrentWorkspace<double> ws;
   auto loss = [&] {
-    memory::pack(layout, Xpad, X);
+    nn::pack(layout, Xpad, X);
     layer.forward(layout, X, ws);
     return (layer.output(ws).array() * C.array()).sum();
   };
@@ -179,7 +179,7 @@ void check_recurrent(Layer& layer, const std::vector<int>& lengths, int threads)
   auto params = parameters_of<double>(layer);
   zero_grad(params);
   layer.backward(layout, X, ws, C, &dx);
-  memory::unpack(layout, dX, T, dXpad);
+  nn::unpack(layout, dX, T, dXpad);
   const M numeric = numerical_gradient<double>(Xpad, loss);
   CHECK(relative_error(dXpad, numeric) <= tolerance);
   for (int t = 0; t < T; ++t)
@@ -252,7 +252,7 @@ TEST_CASE("single-step acting equals the sequence forward pass", "[nn][memory]")
     Gru<double> gru(3, 4);
     init_recurrent(lstm, rng);
     init_recurrent(gru, rng);
-    const memory::PackedLayout layout(std::vector<int>{6});
+    const nn::PackedLayout layout(std::vector<int>{6});
     const M X = random_matrix(3, 6, rng);
     RecurrentWorkspace<double> ws;
     RecurrentState<double> state;

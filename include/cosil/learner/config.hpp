@@ -5,6 +5,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <type_traits>
 
 #include "cosil/core/error.hpp"
 
@@ -41,6 +42,11 @@ struct LearnerConfig {
   int observation_embedding = 32;  ///< vector observations (CNN domains: the CNN's width)
   int action_embedding = 8;
   int critic_shortcut = 40;     ///< continuous / vector critic shortcut width
+  // TD3 (§2.7, [D6])
+  double exploration_noise = 0.1;  ///< σ of the Gaussian noise on training actions
+  double target_noise = 0.2;       ///< σ of the target-policy smoothing noise
+  double target_noise_clip = 0.5;  ///< the smoothing noise is clipped to ±this
+  int policy_delay = 1;            ///< actor and target steps every this many critic steps (1: the reference)
 
   void validate() const {
     require(std::isfinite(gamma) && gamma >= 0 && gamma <= 1, "gamma", gamma, "must be in [0, 1]");
@@ -59,7 +65,39 @@ struct LearnerConfig {
     require(observation_embedding >= 1, "observation_embedding", observation_embedding, "must be >= 1");
     require(action_embedding >= 1, "action_embedding", action_embedding, "must be >= 1");
     require(critic_shortcut >= 1, "critic_shortcut", critic_shortcut, "must be >= 1");
+    require(std::isfinite(exploration_noise) && exploration_noise >= 0, "exploration_noise", exploration_noise, "must be >= 0");
+    require(std::isfinite(target_noise) && target_noise >= 0, "target_noise", target_noise, "must be >= 0");
+    require(std::isfinite(target_noise_clip) && target_noise_clip >= 0, "target_noise_clip", target_noise_clip, "must be >= 0");
+    require(policy_delay >= 1, "policy_delay", policy_delay, "must be >= 1");
   }
 };
+
+/// Every field of a LearnerConfig, in one place: `v(name, member, help)` for each. It drives the program's
+/// command-line flags and --help, run.cfg, summary.json and reloading a run (cosil/train/run_record.hpp).
+template <class C, class V>
+  requires std::is_same_v<std::remove_const_t<C>, LearnerConfig>
+void visit_fields(C& c, V&& v) {
+  v("gamma", c.gamma, "discount gamma in [0, 1]");
+  v("tau", c.tau, "Polyak rate of the target networks");
+  v("actor_lr", c.actor_lr, "Adam learning rate of the actor");
+  v("critic_lr", c.critic_lr, "Adam learning rate of the critic");
+  v("alpha_lr", c.alpha_lr, "Adam learning rate of log alpha");
+  v("target_divergence", c.target_divergence, "COSIL's target divergence D-bar >= 0, in the divergence's units");
+  v("target_entropy", c.target_entropy, "SAC's target entropy H-bar (empty: -|A|, or ratio x ln|A| for discrete actions)");
+  v("target_entropy_ratio", c.target_entropy_ratio, "discrete SAC: H-bar = ratio x ln|A|");
+  v("alpha_mode", c.alpha_mode, "adaptive | fixed | linear | exponential");
+  v("alpha_fixed", c.alpha_fixed, "alpha of the fixed mode");
+  v("alpha_start", c.alpha_start, "alpha at the start of the decays");
+  v("alpha_end", c.alpha_end, "alpha at the end of the decays (exponential: 1e-6 if 0)");
+  v("memory_hidden", c.memory_hidden, "LSTM/GRU width (set by the memory type)");
+  v("mlp_hidden", c.mlp_hidden, "actor and critic MLP widths");
+  v("observation_embedding", c.observation_embedding, "observation embedding width (vector observations)");
+  v("action_embedding", c.action_embedding, "previous-action embedding width");
+  v("critic_shortcut", c.critic_shortcut, "critic shortcut width (vector observations)");
+  v("exploration_noise", c.exploration_noise, "TD3: sigma of the exploration noise");
+  v("target_noise", c.target_noise, "TD3: sigma of the target-policy smoothing noise");
+  v("target_noise_clip", c.target_noise_clip, "TD3: clip of the smoothing noise");
+  v("policy_delay", c.policy_delay, "TD3: actor and target steps every this many critic steps");
+}
 
 }  // namespace cosil

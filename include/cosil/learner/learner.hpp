@@ -27,6 +27,8 @@
 #include "cosil/core/rng.hpp"
 #include "cosil/core/spaces.hpp"
 #include "cosil/divergence/divergence.hpp"
+#include "cosil/learner/acting.hpp"
+#include "cosil/learner/agent.hpp"
 #include "cosil/learner/config.hpp"
 #include "cosil/learner/networks.hpp"
 #include "cosil/memory/memory.hpp"
@@ -37,14 +39,6 @@
 
 namespace cosil {
 
-/// What one update measured (means over the batch's valid transitions).
-struct UpdateStats {
-  double critic_loss = 0;  ///< Σ_i ⟨(Q_i − y)²⟩
-  double actor_loss = 0;
-  double regulariser = 0;  ///< ⟨R⟩: ⟨D⟩ for COSIL, ⟨log π⟩ = −⟨H⟩ for SAC
-  double alpha = 0;        ///< α after the update
-};
-
 namespace detail {
 template <class D, bool Discrete>
 constexpr bool divergence_fits() {
@@ -53,7 +47,13 @@ constexpr bool divergence_fits() {
 }
 }  // namespace detail
 
-template <Divergence DivergenceT, ActionSpace ActionSpaceT, memory::Memory MemoryT, class S = float>
+/// The soft actor-critic family with a divergence policy (docs/algorithms.md §2.2–§2.6).
+/// @tparam DivergenceT   the regulariser R: CrossEntropy / Kl / TotalVariation (discrete COSIL),
+///                       SquaredDistance (continuous COSIL) or Entropy (plain SAC, SAC-D)
+/// @tparam ActionSpaceT  Discrete<N> or Box<D>; default Box<1>
+/// @tparam MemoryT       memory::Lstm<H> (default, H = 128), memory::Gru<H>, or memory::None (Markovian, §2.12)
+/// @tparam S             float (default; the hot path) or double (gradient checks, references)
+template <Divergence DivergenceT, ActionSpace ActionSpaceT = Box<1>, memory::Memory MemoryT = memory::Lstm<128>, class S = float>
 class Learner {
  public:
   using Divergence = DivergenceT;
@@ -65,21 +65,26 @@ class Learner {
   static constexpr bool discrete = ActionSpaceT::is_discrete;
   static constexpr int action_dim = ActionSpaceT::size;
   static constexpr bool is_cosil = DivergenceT::uses_expert;
+  // The Agent concept (cosil/learner/agent.hpp)
+  static constexpr const char* method = is_cosil ? "cosil" : "sac";
+  static constexpr bool needs_expert = DivergenceT::uses_expert;
+  static constexpr Sampling sampling = MemoryT::markovian ? Sampling::transitions : Sampling::episodes;
+  static constexpr Exploration exploration = Exploration::stochastic_policy;
+  /// critic_loss Σ_i ⟨(Q_i − y)²⟩; actor_loss L_π; alpha after the update; the α statistic, ⟨D⟩ for COSIL
+  /// ("divergence") or the entropy ⟨H⟩ = −⟨log π⟩ for SAC ("entropy").
+  static constexpr std::array<const char*, 4> statistic_names{"alpha", is_cosil ? "divergence" : "entropy", "critic_loss",
+                                                               "actor_loss"};
   static_assert(detail::divergence_fits<DivergenceT, discrete>(),
                 "this divergence is for the other kind of action space (CrossEntropy/Kl/TotalVariation: Discrete; "
                 "SquaredDistance: Box)");
 
-  /// The state carried step by step while acting: the memory and the previous action.
-  struct ActingState {
-    nn::RecurrentState<S> memory;
-    nn::Matrix<S> previous_action;
-  };
+  using ActingState = cosil::ActingState<S>;
 
   Learner(const ObservationShape& shape, const LearnerConfig& config, std::uint64_t seed)
       : config_((config.validate(), with_memory(config))), shape_(shape), rng_(seed) {
     require(shape.size >= 1, "observation size", shape.size, "must be >= 1");
     Rng init(seed ^ 0x5eedULL);
-    actor_ = Actor<S, Rnn>(shape, action_dim, discrete, config_, init);
+    actor_ = Actor<S, Rnn>(shape, action_dim, discrete ? action_dim : 2 * action_dim, config_, init);
     critic_ = Critic<S, Rnn>(shape, action_dim, discrete, config_, init);
     target_ = critic_;  // an exact copy at construction (§3.4)
     actor_params_ = nn::parameters_of<S>(actor_, "actor");
@@ -145,7 +150,7 @@ class Learner {
 
   /// One gradient update on a batch. `noise` (|A| × N_obs, continuous actions only) supplies the
   /// reparameterisation noise ε of the actor pass instead of drawing it (reference checks).
-  UpdateStats update(const EpisodeBatch<S>& b, const nn::Matrix<S>* noise = nullptr) {
+  Statistics update(const EpisodeBatch<S>& b, const nn::Matrix<S>* noise = nullptr) {
     const int n1 = b.observation_slots, n0 = b.transitions, B = b.episodes();
     require(n0 >= 1, "batch transitions", n0, "must be >= 1");
     require(b.observations.rows() == shape_.size, "batch observation size", b.observations.rows(),
@@ -155,7 +160,7 @@ class Learner {
     const auto prev = b.previous_actions.leftCols(n1);
     const S inv_n = S(1) / static_cast<S>(n0);
     const S alpha = static_cast<S>(alpha_);
-    UpdateStats stats;
+    double critic_loss = 0;
 
     // 1. one actor pass over every observation slot
     actor_.forward(b.layout, prev, obs, actor_ws_);
@@ -203,7 +208,7 @@ class Learner {
           dq(a, c) = S(2) * err * inv_n;
         }
       }
-      stats.critic_loss = loss / n0;
+      critic_loss = loss / n0;
     }
     nn::zero_grad(critic_params_);
     critic_.backward(b.layout, prev, obs, b.now, critic_ws_);
@@ -214,7 +219,7 @@ class Learner {
     if constexpr (!discrete)
       for (int c = 0; c < n0; ++c) policy_actions_.col(c) = gaussian_.action.col(b.now[static_cast<std::size_t>(c)]);
     critic_.forward_heads(obs, b.now, &policy_actions_, critic_ws_);
-    stats.actor_loss = actor_gradient(b, n1, n0, cap, alpha, inv_n);
+    const double actor_loss = actor_gradient(b, n1, n0, cap, alpha, inv_n);
     nn::zero_grad(actor_params_);
     actor_.backward(b.layout, prev, obs, actor_ws_);
     actor_adam_.step();
@@ -228,71 +233,30 @@ class Learner {
     double stat = 0;
     for (int c = 0; c < n0; ++c) stat += regulariser_(0, b.now[static_cast<std::size_t>(c)]);
     stat /= n0;
-    stats.regulariser = stat;
     if (config_.alpha_mode == AlphaMode::adaptive) {
       const double gap = is_cosil ? config_.target_divergence - stat : -stat - target_entropy_;
       log_alpha_.grad(0, 0) = static_cast<S>(std::exp(static_cast<double>(log_alpha_.value(0, 0))) * gap);
       alpha_adam_.step();
       alpha_ = std::exp(static_cast<double>(log_alpha_.value(0, 0)));
     }
-    stats.alpha = alpha_;
     ++updates_;
+    Statistics stats;
+    stats.add("alpha", alpha_);
+    stats.add(statistic_names[1], is_cosil ? stat : -stat);  // SAC reports the entropy ⟨H⟩ = −⟨log π⟩
+    stats.add("critic_loss", critic_loss);
+    stats.add("actor_loss", actor_loss);
     return stats;
   }
 
   // ---- acting --------------------------------------------------------------------------------------------
-  ActingState initial_state() const {
-    ActingState s;
-    s.memory.reset(config_.memory_hidden, 1);
-    s.previous_action = nn::Matrix<S>::Zero(action_dim, 1);
-    return s;
-  }
+  ActingState initial_state() const { return initial_acting_state<S>(config_.memory_hidden, action_dim); }
 
   /// One step of the history policy: deterministic (argmax / tanh(m), for evaluation and deployment) or
   /// sampled (training rollouts). Carries the memory and the previous action in `state`.
   template <class Observation>
   Action act(ActingState& state, const Observation& observation, bool deterministic, Rng& rng) {
-    require(static_cast<int>(observation.size()) == shape_.size, "observation size", observation.size(),
-            "does not match the learner's observation size");
-    nn::reserve_cols(act_obs_, shape_.size, 1);
-    for (int j = 0; j < shape_.size; ++j) act_obs_(j, 0) = static_cast<S>(observation[static_cast<std::size_t>(j)]);
-    actor_.step(state.previous_action, act_obs_.leftCols(1), state.memory, act_ws_, act_scratch_);
-    const auto out = actor_.output(act_ws_);
-    Action a{};
-    if constexpr (discrete) {
-      int best = 0;
-      if (deterministic) {
-        out.col(0).maxCoeff(&best);
-      } else {
-        const S mx = out.col(0).maxCoeff();
-        double total = 0;
-        for (int j = 0; j < action_dim; ++j) total += std::exp(static_cast<double>(out(j, 0) - mx));
-        double u = rng.uniform() * total;
-        best = action_dim - 1;
-        for (int j = 0; j < action_dim; ++j) {
-          u -= std::exp(static_cast<double>(out(j, 0) - mx));
-          if (u < 0) {
-            best = j;
-            break;
-          }
-        }
-      }
-      a = best;
-      state.previous_action.setZero();
-      state.previous_action(best, 0) = S(1);
-    } else {
-      for (int j = 0; j < action_dim; ++j) {
-        const S m = out(j, 0);
-        if (deterministic) {
-          a[static_cast<std::size_t>(j)] = static_cast<float>(std::tanh(m));
-        } else {
-          const S ls = std::clamp(out(action_dim + j, 0), nn::SquashedGaussian<S>::log_std_min, nn::SquashedGaussian<S>::log_std_max);
-          a[static_cast<std::size_t>(j)] = static_cast<float>(std::tanh(m + std::exp(ls) * static_cast<S>(rng.normal())));
-        }
-        state.previous_action(j, 0) = static_cast<S>(a[static_cast<std::size_t>(j)]);
-      }
-    }
-    return a;
+    return act_step<ActionSpaceT>(actor_, discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian, shape_.size, state,
+                                  observation, deterministic, rng, acting_);
   }
 
   // ---- persistence ---------------------------------------------------------------------------------------
@@ -421,12 +385,12 @@ class Learner {
   long updates_ = 0;
   int reserved_ = 0;
 
-  ActorWorkspace<S, Rnn> actor_ws_, act_ws_;
+  ActorWorkspace<S, Rnn> actor_ws_;
+  ActingWorkspace<S, Rnn> acting_;
   CriticWorkspace<S, Rnn> critic_ws_, target_ws_;
   nn::SquashedGaussian<S> gaussian_;
   nn::Categorical<S> categorical_;
   nn::Matrix<S> regulariser_, y_, policy_actions_, d_probs_, d_log_probs_, d_action_, d_deterministic_, d_log_prob_;
-  nn::Matrix<S> act_obs_, act_scratch_;
   std::vector<int> next_cols_;
 };
 

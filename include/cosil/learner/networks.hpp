@@ -9,11 +9,12 @@
 #pragma once
 
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "cosil/core/rng.hpp"
 #include "cosil/learner/config.hpp"
-#include "cosil/memory/packed.hpp"
+#include "cosil/memory/memory.hpp"
 #include "cosil/nn/encoder.hpp"
 #include "cosil/nn/init.hpp"
 #include "cosil/nn/mlp.hpp"
@@ -95,50 +96,80 @@ struct HistoryWorkspace {
 };
 
 /// [previous-action embedding, observation encoding] → recurrent memory (§3.1, [D8]: no reward input).
+/// With memory::None (Rnn = memory::NoLayer) there is no history branch: no parameters, a 0-row output.
 template <class S, class Rnn>
 class History {
  public:
-  History() = default;
-  History(const ObservationShape& shape, int action_dim, const LearnerConfig& cfg, Rng& rng)
-      : action_(action_dim, {}, cfg.action_embedding, true),
-        observation_(shape, cfg.observation_embedding, rng),
-        memory_(cfg.action_embedding + observation_.out(), cfg.memory_hidden) {
-    nn::init_pytorch_default(action_.layer(0), rng);
-    nn::init_recurrent(memory_, rng);
-  }
-  int hidden() const { return static_cast<int>(memory_.hidden()); }
-  Rnn& memory() { return memory_; }
+  static constexpr bool markovian = std::is_same_v<Rnn, memory::NoLayer<S>>;
 
-  void forward(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
-               HistoryWorkspace<S, Rnn>& ws) const {
-    embed(prev_actions, obs, ws);
-    memory_.forward(layout, ws.input.leftCols(obs.cols()), ws.memory);
+  History() = default;
+  History(const ObservationShape& shape, int action_dim, const LearnerConfig& cfg, Rng& rng) {
+    if constexpr (!markovian) {
+      action_ = nn::Mlp<S>(action_dim, {}, cfg.action_embedding, true);
+      observation_ = ObservationEncoder<S>(shape, cfg.observation_embedding, rng);
+      memory_ = Rnn(cfg.action_embedding + observation_.out(), cfg.memory_hidden);
+      nn::init_pytorch_default(action_.layer(0), rng);
+      nn::init_recurrent(memory_, rng);
+    } else {
+      (void)shape, (void)action_dim, (void)cfg, (void)rng;
+    }
   }
-  auto output(HistoryWorkspace<S, Rnn>& ws) const { return memory_.output(ws.memory); }
+  int hidden() const {
+    if constexpr (markovian) return 0;
+    else return static_cast<int>(memory_.hidden());
+  }
+
+  void forward(const nn::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
+               HistoryWorkspace<S, Rnn>& ws) const {
+    if constexpr (markovian) {
+      (void)layout, (void)prev_actions;
+      ws.memory.hidden.resize(0, obs.cols());  // no elements: never allocates
+      ws.memory.columns = obs.cols();
+    } else {
+      embed(prev_actions, obs, ws);
+      memory_.forward(layout, ws.input.leftCols(obs.cols()), ws.memory);
+    }
+  }
+  auto output(HistoryWorkspace<S, Rnn>& ws) const {
+    if constexpr (markovian) return ws.memory.hidden.leftCols(ws.memory.columns);
+    else return memory_.output(ws.memory);
+  }
 
   /// Parameter gradients from dH (hidden × N_obs). The inputs are batch data: no input gradient.
-  void backward(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
+  void backward(const nn::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
                 HistoryWorkspace<S, Rnn>& ws, const nn::ConstRef<S>& dH) {
-    const nn::Index n = obs.cols(), ea = action_.out();
-    nn::reserve_cols(ws.d_input, ws.input.rows(), n);
-    nn::MutRef<S> dx = ws.d_input.leftCols(n);
-    memory_.backward(layout, ws.input.leftCols(n), ws.memory, dH, &dx);
-    action_.backward(prev_actions, ws.action, ws.d_input.topRows(ea).leftCols(n), nullptr);
-    observation_.backward(obs, ws.observation, ws.d_input.bottomRows(observation_.out()).leftCols(n));
+    if constexpr (!markovian) {
+      const nn::Index n = obs.cols(), ea = action_.out();
+      nn::reserve_cols(ws.d_input, ws.input.rows(), n);
+      nn::MutRef<S> dx = ws.d_input.leftCols(n);
+      memory_.backward(layout, ws.input.leftCols(n), ws.memory, dH, &dx);
+      action_.backward(prev_actions, ws.action, ws.d_input.topRows(ea).leftCols(n), nullptr);
+      observation_.backward(obs, ws.observation, ws.d_input.bottomRows(observation_.out()).leftCols(n));
+    } else {
+      (void)layout, (void)prev_actions, (void)obs, (void)ws, (void)dH;
+    }
   }
 
   /// One acting step: embeds (ā, o) of B environments and advances the carried state.
   void step(const nn::ConstRef<S>& prev_action, const nn::ConstRef<S>& obs, nn::RecurrentState<S>& state,
             HistoryWorkspace<S, Rnn>& ws, nn::Matrix<S>& scratch) const {
-    embed(prev_action, obs, ws);
-    memory_.step(ws.input.leftCols(obs.cols()), state, scratch);
+    if constexpr (!markovian) {
+      embed(prev_action, obs, ws);
+      memory_.step(ws.input.leftCols(obs.cols()), state, scratch);
+    } else {
+      (void)prev_action, (void)obs, (void)state, (void)ws, (void)scratch;
+    }
   }
 
   template <class F>
   void for_each_parameter(const std::string& prefix, F&& f) {
-    action_.for_each_parameter(nn::join_name(prefix, "action_embedder"), f);
-    observation_.for_each_parameter(nn::join_name(prefix, "observation_embedder"), f);
-    memory_.for_each_parameter(nn::join_name(prefix, "memory"), f);
+    if constexpr (!markovian) {
+      action_.for_each_parameter(nn::join_name(prefix, "action_embedder"), f);
+      observation_.for_each_parameter(nn::join_name(prefix, "observation_embedder"), f);
+      memory_.for_each_parameter(nn::join_name(prefix, "memory"), f);
+    } else {
+      (void)prefix, (void)f;
+    }
   }
 
  private:
@@ -152,9 +183,10 @@ class History {
     ws.input.bottomRows(observation_.out()).leftCols(n) = observation_.output(ws.observation);
   }
 
+  struct Empty {};
   nn::Mlp<S> action_;
   ObservationEncoder<S> observation_;
-  Rnn memory_;
+  std::conditional_t<markovian, Empty, Rnn> memory_;
 };
 
 template <class S, class Rnn>
@@ -166,14 +198,16 @@ struct ActorWorkspace {
   nn::Matrix<S> d_out;  // gradient w.r.t. the head's outputs (logits, or mean and log-std)
 };
 
-/// The history policy: its output layer gives logits (discrete, |A|) or [mean; log-std] (continuous, 2|A|).
+/// The history policy: its output layer gives logits (discrete, |A|), [mean; log-std] (continuous, 2|A|) or
+/// the pre-tanh deterministic action (TD3, |A|).
 template <class S, class Rnn>
 class Actor {
  public:
   Actor() = default;
-  Actor(const ObservationShape& shape, int action_dim, bool discrete, const LearnerConfig& cfg, Rng& rng)
+  /// `outputs`: |A| logits (discrete), 2|A| for [mean; log-std] (squashed Gaussian) or |A| (TD3's tanh actor).
+  Actor(const ObservationShape& shape, int action_dim, int outputs, const LearnerConfig& cfg, Rng& rng)
       : history_(shape, action_dim, cfg, rng), shortcut_(shape, cfg.observation_embedding, rng),
-        mlp_(history_.hidden() + shortcut_.out(), {cfg.mlp_hidden, cfg.mlp_hidden}, discrete ? action_dim : 2 * action_dim) {
+        mlp_(history_.hidden() + shortcut_.out(), {cfg.mlp_hidden, cfg.mlp_hidden}, outputs) {
     nn::init_fan_in(mlp_.layer(0), rng);
     nn::init_fan_in(mlp_.layer(1), rng);
     nn::init_uniform(mlp_.layer(2), 1e-3, rng);  // policy output layer
@@ -181,7 +215,7 @@ class Actor {
   History<S, Rnn>& history() { return history_; }
   int outputs() const { return static_cast<int>(mlp_.out()); }
 
-  void forward(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
+  void forward(const nn::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
                ActorWorkspace<S, Rnn>& ws) const {
     const nn::Index n = obs.cols(), H = history_.hidden();
     history_.forward(layout, prev_actions, obs, ws.history);
@@ -194,7 +228,7 @@ class Actor {
   auto output(ActorWorkspace<S, Rnn>& ws) const { return mlp_.output(ws.mlp); }
 
   /// Parameter gradients from ws.d_out (outputs × N_obs).
-  void backward(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
+  void backward(const nn::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
                 ActorWorkspace<S, Rnn>& ws) {
     const nn::Index n = obs.cols(), H = history_.hidden();
     nn::reserve_cols(ws.d_head_input, H + shortcut_.out(), n);
@@ -259,7 +293,7 @@ class Critic {
   bool discrete() const { return discrete_; }
 
   /// The memory over all observation slots.
-  void forward_history(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions,
+  void forward_history(const nn::PackedLayout& layout, const nn::ConstRef<S>& prev_actions,
                        const nn::ConstRef<S>& obs, CriticWorkspace<S, Rnn>& ws) const {
     history_.forward(layout, prev_actions, obs, ws.history);
   }
@@ -286,7 +320,7 @@ class Critic {
 
   /// Critic-loss backward: ws.dq[i] (q_out × N) → all critic parameter gradients (heads, shortcut, memory).
   template <class Cols>
-  void backward(const memory::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
+  void backward(const nn::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
                 const Cols& cols, CriticWorkspace<S, Rnn>& ws) {
     const nn::Index n = static_cast<nn::Index>(cols.size()), H = history_.hidden();
     head_input_gradient(ws, n, true);

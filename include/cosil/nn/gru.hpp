@@ -32,7 +32,7 @@ class Gru : public RecurrentParameters<S, 3> {
     ws.bounds.reserve(257);
   }
 
-  void forward(const memory::PackedLayout& layout, const ConstRef<S>& X, RecurrentWorkspace<S>& ws) const {
+  void forward(const nn::PackedLayout& layout, const ConstRef<S>& X, RecurrentWorkspace<S>& ws) const {
     const Index n = layout.total(), H = hidden_;
     require_shape(X, in_, n, "GRU input");
     reserve(ws, n, layout.sequences());
@@ -70,7 +70,7 @@ class Gru : public RecurrentParameters<S, 3> {
 
   auto output(RecurrentWorkspace<S>& ws) const { return ws.hidden.leftCols(ws.columns); }
 
-  void backward(const memory::PackedLayout& layout, const ConstRef<S>& X, RecurrentWorkspace<S>& ws,
+  void backward(const nn::PackedLayout& layout, const ConstRef<S>& X, RecurrentWorkspace<S>& ws,
                 const ConstRef<S>& dH, MutRef<S>* dX, bool parameter_gradients = true) {
     const Index n = ws.columns, H = hidden_;
     require_shape(dH, H, n, "GRU output gradient");

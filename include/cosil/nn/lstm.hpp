@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "cosil/memory/packed.hpp"
+#include "cosil/nn/packed.hpp"
 #include "cosil/nn/activation.hpp"
 #include "cosil/nn/gemm.hpp"
 #include "cosil/nn/types.hpp"
@@ -51,8 +51,8 @@ struct RecurrentState {
 namespace detail {
 /// Runs f(r0, r1) for each thread's rank range of the layout, in parallel.
 template <class F>
-void for_each_sequence_group(const memory::PackedLayout& layout, std::vector<int>& bounds, F&& f) {
-  memory::partition_by_length(layout, num_threads(), bounds);
+void for_each_sequence_group(const nn::PackedLayout& layout, std::vector<int>& bounds, F&& f) {
+  nn::partition_by_length(layout, num_threads(), bounds);
   const int parts = static_cast<int>(bounds.size()) - 1;
   auto task = [&](int p) { f(bounds[static_cast<std::size_t>(p)], bounds[static_cast<std::size_t>(p) + 1]); };
   thread_pool().run(parts, task);
@@ -92,7 +92,7 @@ class RecurrentParameters {
  protected:
   /// After the time loop: dW_ih += dGx·Xᵀ, dW_hh += dGh·h_{t-1}ᵀ (steps t ≥ 1 only: h_{-1} = 0), the biases, and
   /// dX = W_ihᵀ·dGx — one product each (dGx, dGh: gradients w.r.t. the input and recurrent pre-activations).
-  void finish_backward(const memory::PackedLayout& layout, const ConstRef<S>& X, RecurrentWorkspace<S>& ws,
+  void finish_backward(const nn::PackedLayout& layout, const ConstRef<S>& X, RecurrentWorkspace<S>& ws,
                        const ConstRef<S>& dGx, const ConstRef<S>& dGh, MutRef<S>* dX, bool parameter_gradients) {
     const Index n = ws.columns;
     if (parameter_gradients) {
@@ -132,7 +132,7 @@ class Lstm : public RecurrentParameters<S, 4> {
   }
 
   /// X: (in × layout.total()) packed inputs. Output: ws.hidden.leftCols(total).
-  void forward(const memory::PackedLayout& layout, const ConstRef<S>& X, RecurrentWorkspace<S>& ws) const {
+  void forward(const nn::PackedLayout& layout, const ConstRef<S>& X, RecurrentWorkspace<S>& ws) const {
     const Index n = layout.total(), H = hidden_;
     require_shape(X, in_, n, "LSTM input");
     reserve(ws, n, layout.sequences());
@@ -176,7 +176,7 @@ class Lstm : public RecurrentParameters<S, 4> {
 
   /// Back-propagation through time for the last forward pass on `ws`, given dH = ∂L/∂h_t per column.
   /// Accumulates parameter gradients if `parameter_gradients`; writes dX (in × total) if given.
-  void backward(const memory::PackedLayout& layout, const ConstRef<S>& X, RecurrentWorkspace<S>& ws,
+  void backward(const nn::PackedLayout& layout, const ConstRef<S>& X, RecurrentWorkspace<S>& ws,
                 const ConstRef<S>& dH, MutRef<S>* dX, bool parameter_gradients = true) {
     const Index n = ws.columns, H = hidden_;
     require_shape(dH, H, n, "LSTM output gradient");

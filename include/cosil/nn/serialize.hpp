@@ -30,93 +30,11 @@
 #include <string>
 #include <vector>
 
+#include "cosil/core/io.hpp"
 #include "cosil/nn/types.hpp"
 
 namespace cosil::nn {
 
-namespace io {
-
-inline std::uint32_t crc32(const unsigned char* data, std::size_t size, std::uint32_t crc = 0) {
-  static const auto table = [] {
-    std::array<std::uint32_t, 256> t{};
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
-  crc = ~crc;
-  for (std::size_t i = 0; i < size; ++i) crc = table[(crc ^ data[i]) & 0xffu] ^ (crc >> 8);
-  return ~crc;
-}
-
-/// A growing byte buffer with little-endian writers.
-struct Bytes {
-  std::vector<unsigned char> data;
-  void put(const void* p, std::size_t n) {
-    const auto* c = static_cast<const unsigned char*>(p);
-    data.insert(data.end(), c, c + n);
-  }
-  template <class T>
-  void put_le(T value) {
-    static_assert(std::is_integral_v<T>);
-    for (std::size_t i = 0; i < sizeof(T); ++i) data.push_back(static_cast<unsigned char>((static_cast<std::uint64_t>(value) >> (8 * i)) & 0xffu));
-  }
-  void put_string(const std::string& s) { put(s.data(), s.size()); }
-};
-
-/// Writes `bytes` to `path` atomically: a temporary file beside it, flushed, then renamed over it.
-inline void write_atomically(const std::filesystem::path& path, const std::vector<unsigned char>& bytes) {
-  const auto parent = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
-  std::error_code ec;
-  std::filesystem::create_directories(parent, ec);
-  const auto tmp = parent / (path.filename().string() + ".tmp" + std::to_string(::getpid()));
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError("cannot write " + tmp.string());
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) throw IoError("write failed: " + tmp.string());
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp);
-    throw IoError("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
-  }
-}
-
-inline std::vector<unsigned char> read_all(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot open " + path.string());
-  return std::vector<unsigned char>(std::istreambuf_iterator<char>(in), {});
-}
-
-/// Reads little-endian fields and reports truncation with the byte offset.
-struct Reader {
-  const std::vector<unsigned char>& data;
-  std::size_t pos = 0;
-  std::string what;
-  void need(std::size_t n) const {
-    if (pos + n > data.size())
-      throw IoError(what + ": truncated (needs " + std::to_string(pos + n) + " bytes, has " + std::to_string(data.size()) + ")");
-  }
-  template <class T>
-  T get_le() {
-    need(sizeof(T));
-    std::uint64_t v = 0;
-    for (std::size_t i = 0; i < sizeof(T); ++i) v |= static_cast<std::uint64_t>(data[pos + i]) << (8 * i);
-    pos += sizeof(T);
-    return static_cast<T>(v);
-  }
-  void get(void* p, std::size_t n) {
-    need(n);
-    std::memcpy(p, data.data() + pos, n);
-    pos += n;
-  }
-};
-
-}  // namespace io
 
 inline constexpr char parameter_file_magic[8] = {'C', 'O', 'S', 'I', 'L', 'P', 'A', 'R'};
 inline constexpr std::uint32_t parameter_file_version = 1;
@@ -201,6 +119,63 @@ void decode_parameters(const std::vector<unsigned char>& bytes, const ParameterL
 template <class S>
 void load_parameters(const std::filesystem::path& path, const ParameterList<S>& list) {
   decode_parameters(io::read_all(path), list, path.string());
+}
+
+/// One tensor of a parameter file, as listed by `inspect_parameters`.
+struct TensorInfo {
+  std::string name;
+  Index rows = 0, cols = 0;
+};
+
+/// What a parameter file holds: its scalar size (4 or 8) and its tensors' names and shapes, in order.
+struct ParameterFileInfo {
+  std::uint32_t scalar_size = 0;
+  std::vector<TensorInfo> tensors;
+  /// The tensor named `name`, or nullptr.
+  const TensorInfo* find(const std::string& name) const {
+    for (const auto& t : tensors)
+      if (t.name == name) return &t;
+    return nullptr;
+  }
+};
+
+/// Lists a parameter file's tensors without loading them (magic, version, truncation and checksum checked, as
+/// by decode_parameters), so that a reader can build the network the file was saved from.
+inline ParameterFileInfo inspect_parameters(const std::vector<unsigned char>& bytes, const std::string& what) {
+  io::Reader r{bytes, 0, what};
+  char magic[8];
+  r.get(magic, 8);
+  if (std::memcmp(magic, parameter_file_magic, 8) != 0) throw IoError(what + ": not a cosil parameter file (bad magic)");
+  const auto version = r.get_le<std::uint32_t>();
+  if (version != parameter_file_version)
+    throw IoError(what + ": format version " + std::to_string(version) + ", this build reads version " + std::to_string(parameter_file_version));
+  ParameterFileInfo info;
+  info.scalar_size = r.get_le<std::uint32_t>();
+  if (info.scalar_size != 4 && info.scalar_size != 8)
+    throw IoError(what + ": scalar size " + std::to_string(info.scalar_size) + " (corrupt; 4 or 8 expected)");
+  const auto count = r.get_le<std::uint32_t>();
+  if (count > (bytes.size() - r.pos) / 12) throw IoError(what + ": " + std::to_string(count) + " tensors cannot fit in the file (corrupt)");
+  for (std::uint32_t k = 0; k < count; ++k) {
+    const auto len = r.get_le<std::uint32_t>();
+    if (len > 4096) throw IoError(what + ": tensor " + std::to_string(k) + " has a name of " + std::to_string(len) + " bytes (corrupt)");
+    TensorInfo t;
+    t.name.assign(len, '\0');
+    r.get(t.name.data(), len);
+    const auto rows = r.get_le<std::uint32_t>(), cols = r.get_le<std::uint32_t>();
+    const std::uint64_t values = static_cast<std::uint64_t>(rows) * cols * info.scalar_size;
+    if (values > bytes.size() - r.pos)
+      throw IoError(what + ": truncated (tensor '" + t.name + "' needs " + std::to_string(values) + " more bytes)");
+    r.pos += static_cast<std::size_t>(values);
+    t.rows = static_cast<Index>(rows);
+    t.cols = static_cast<Index>(cols);
+    info.tensors.push_back(std::move(t));
+  }
+  r.need(4);
+  const std::size_t body = r.pos;
+  const auto stored = r.get_le<std::uint32_t>();
+  if (r.pos != bytes.size()) throw IoError(what + ": " + std::to_string(bytes.size() - r.pos) + " unexpected bytes after the checksum");
+  if (stored != io::crc32(bytes.data(), body)) throw IoError(what + ": checksum mismatch (file corrupt)");
+  return info;
 }
 
 /// NumPy .npz (an uncompressed zip of .npy files), one array per tensor, float32 or float64, C order.

@@ -1,7 +1,7 @@
 // cosil/nn/types.hpp — matrices, views and parameters of the engine.
 //
 // Layout: one column per sample (MiniDNN's convention), column-major Eigen matrices. A time-major batch of
-// sequences is packed (see cosil/memory/packed.hpp): the columns of time step t follow those of t-1, and only
+// sequences is packed (see cosil/nn/packed.hpp): the columns of time step t follow those of t-1, and only
 // valid steps have a column, so every layer between the recurrent ones works on a plain (features × N)
 // matrix with no padding.
 //

@@ -1,7 +1,7 @@
 // cosil/replay/batch.hpp — a sampled batch of whole episodes, packed time-major (algorithms.md §1.4).
 //
 // An episode of T_e transitions has T_e + 1 observation slots k = 0 … T_e. The batch packs the B episodes'
-// observation slots with memory::PackedLayout (lengths T_e + 1), so every per-observation tensor (O, Ā, M)
+// observation slots with nn::PackedLayout (lengths T_e + 1), so every per-observation tensor (O, Ā, M)
 // is a (features × N_obs) matrix of valid slots only. Per-transition tensors (A, R, Dn) have one column per
 // valid transition (N_trans = Σ T_e), in the order of the observation slots k = t + 1: transition column c
 // belongs to observation column c + B (its next observation, where the bootstrap is read [D1]) and to
@@ -11,14 +11,14 @@
 
 #include <vector>
 
-#include "cosil/memory/packed.hpp"
+#include "cosil/nn/packed.hpp"
 #include "cosil/nn/types.hpp"
 
 namespace cosil {
 
 template <class S>
 struct EpisodeBatch {
-  memory::PackedLayout layout;  ///< over observation slots (lengths T_e + 1)
+  nn::PackedLayout layout;  ///< over observation slots (lengths T_e + 1)
   nn::Matrix<S> observations;   ///< O (obs × N_obs), as floats
   nn::Matrix<S> previous_actions;  ///< Ā (|A| × N_obs): 0 at k = 0, a_{k-1} (one-hot if discrete) after
   nn::Matrix<S> expert_actions;    ///< M (|A| × N_obs): μ(s_k) (one-hot if discrete) [D1]

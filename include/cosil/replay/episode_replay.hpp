@@ -5,9 +5,13 @@
 // the terminated flags; an episode that hit the limit is truncated (its last transition bootstraps).
 // Discrete actions are stored as action numbers. Capacity is counted in transitions; when it is exceeded the
 // oldest whole episodes are evicted. Sampling draws B episodes uniformly with replacement and packs them into
-// an EpisodeBatch (cosil/replay/batch.hpp), whose storage is reused from batch to batch.
+// an EpisodeBatch (cosil/replay/batch.hpp), whose storage is reused from batch to batch. The Markovian methods
+// (docs/algorithms.md §2.12) draw B transitions uniformly instead, from the same storage: each becomes a window
+// of two observation slots (o_t, o_{t+1}) with its action, reward and terminal flag, so one batch layout and one
+// update serve both.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <deque>
 #include <vector>
@@ -97,6 +101,7 @@ class EpisodeReplay {
       bytes_ -= episodes_.front().bytes();
       episodes_.pop_front();
     }
+    ends_valid_ = false;
   }
 
   std::size_t episodes() const { return episodes_.size(); }
@@ -111,24 +116,58 @@ class EpisodeReplay {
   void sample(int batch_episodes, Rng& rng, EpisodeBatch<S>& out) {
     require(!episodes_.empty(), "replay episodes", 0, "cannot sample from an empty buffer");
     require(batch_episodes >= 1, "batch episodes", batch_episodes, "must be >= 1");
-    picks_.resize(static_cast<std::size_t>(batch_episodes));
-    for (auto& p : picks_) p = static_cast<std::size_t>(rng.below(episodes_.size()));
+    windows_.resize(static_cast<std::size_t>(batch_episodes));
+    for (auto& w : windows_) {
+      w.episode = static_cast<std::size_t>(rng.below(episodes_.size()));
+      w.start = 0;
+      w.transitions = episodes_[w.episode].transitions();
+    }
+    pack(out);
+  }
+
+  /// B transitions uniformly with replacement over every stored transition (the Markovian methods), each
+  /// packed as a window of two observation slots.
+  template <class S>
+  void sample_transitions(int batch_transitions, Rng& rng, EpisodeBatch<S>& out) {
+    require(!episodes_.empty(), "replay episodes", 0, "cannot sample from an empty buffer");
+    require(batch_transitions >= 1, "batch transitions", batch_transitions, "must be >= 1");
+    if (!ends_valid_) {
+      ends_.resize(episodes_.size());
+      long end = 0;
+      for (std::size_t i = 0; i < episodes_.size(); ++i) ends_[i] = end += episodes_[i].transitions();
+      ends_valid_ = true;
+    }
+    windows_.resize(static_cast<std::size_t>(batch_transitions));
+    for (auto& w : windows_) {
+      const long u = static_cast<long>(rng.below(static_cast<std::uint64_t>(transitions_)));
+      w.episode = static_cast<std::size_t>(std::upper_bound(ends_.begin(), ends_.end(), u) - ends_.begin());
+      w.start = static_cast<int>(u - (ends_[w.episode] - episodes_[w.episode].transitions()));
+      w.transitions = 1;
+    }
     pack(out);
   }
 
   /// Packs the given episodes (by index) into `out`: used by sample() and by tests.
   template <class S>
   void pack_episodes(const std::vector<std::size_t>& indices, EpisodeBatch<S>& out) {
-    picks_ = indices;
+    windows_.resize(indices.size());
+    for (std::size_t i = 0; i < indices.size(); ++i)
+      windows_[i] = {indices[i], 0, episodes_.at(indices[i]).transitions()};
     pack(out);
   }
 
  private:
+  /// A run of `transitions` consecutive transitions of one episode, from step `start`.
+  struct Window {
+    std::size_t episode = 0;
+    int start = 0, transitions = 0;
+  };
+
   template <class S>
   void pack(EpisodeBatch<S>& out) {
-    const int B = static_cast<int>(picks_.size());
-    lengths_.resize(picks_.size());
-    for (int i = 0; i < B; ++i) lengths_[static_cast<std::size_t>(i)] = episodes_[picks_[static_cast<std::size_t>(i)]].transitions() + 1;
+    const int B = static_cast<int>(windows_.size());
+    lengths_.resize(windows_.size());
+    for (int i = 0; i < B; ++i) lengths_[static_cast<std::size_t>(i)] = windows_[static_cast<std::size_t>(i)].transitions + 1;
     out.layout.assign(lengths_);
     const int n_obs = out.layout.total(), n_trans = n_obs - B;
     out.observation_slots = n_obs;
@@ -145,24 +184,25 @@ class EpisodeReplay {
       out.action_index.resize(static_cast<std::size_t>(n_trans));
     }
     for (int r = 0; r < B; ++r) {
-      const EpisodeT& e = episodes_[picks_[static_cast<std::size_t>(out.layout.original(r))]];
-      const int T = e.transitions();
+      const Window& w = windows_[static_cast<std::size_t>(out.layout.original(r))];
+      const EpisodeT& e = episodes_[w.episode];
+      const int T = w.transitions, t0 = w.start;
       for (int k = 0; k <= T; ++k) {
-        const int col = out.layout.column(k, r);
+        const int col = out.layout.column(k, r), step = t0 + k;
         for (int j = 0; j < obs_size; ++j)
-          out.observations(j, col) = static_cast<S>(e.observations[static_cast<std::size_t>(k * obs_size + j)]);
-        set_action(out.expert_actions, col, e.expert_actions, k);
-        if constexpr (ActionSpaceT::is_discrete) out.expert_index[static_cast<std::size_t>(col)] = e.expert_actions[static_cast<std::size_t>(k)];
-        if (k == 0) out.previous_actions.col(col).setZero();
-        else set_action(out.previous_actions, col, e.actions, k - 1);
+          out.observations(j, col) = static_cast<S>(e.observations[static_cast<std::size_t>(step * obs_size + j)]);
+        set_action(out.expert_actions, col, e.expert_actions, step);
+        if constexpr (ActionSpaceT::is_discrete) out.expert_index[static_cast<std::size_t>(col)] = e.expert_actions[static_cast<std::size_t>(step)];
+        if (step == 0) out.previous_actions.col(col).setZero();
+        else set_action(out.previous_actions, col, e.actions, step - 1);
       }
       for (int t = 0; t < T; ++t) {
-        const int c = out.layout.column(t + 1, r) - B;
+        const int c = out.layout.column(t + 1, r) - B, step = t0 + t;
         out.now[static_cast<std::size_t>(c)] = out.layout.column(t, r);
-        set_action(out.actions, c, e.actions, t);
-        if constexpr (ActionSpaceT::is_discrete) out.action_index[static_cast<std::size_t>(c)] = e.actions[static_cast<std::size_t>(t)];
-        out.rewards(0, c) = static_cast<S>(e.rewards[static_cast<std::size_t>(t)]);
-        out.terminals(0, c) = static_cast<S>(e.terminated[static_cast<std::size_t>(t)]);
+        set_action(out.actions, c, e.actions, step);
+        if constexpr (ActionSpaceT::is_discrete) out.action_index[static_cast<std::size_t>(c)] = e.actions[static_cast<std::size_t>(step)];
+        out.rewards(0, c) = static_cast<S>(e.rewards[static_cast<std::size_t>(step)]);
+        out.terminals(0, c) = static_cast<S>(e.terminated[static_cast<std::size_t>(step)]);
       }
     }
   }
@@ -181,8 +221,10 @@ class EpisodeReplay {
   long transitions_ = 0;
   std::size_t bytes_ = 0;
   std::deque<EpisodeT> episodes_;
-  std::vector<std::size_t> picks_;
+  std::vector<Window> windows_;
   std::vector<int> lengths_;
+  std::vector<long> ends_;  // cumulative transition counts, for sampling transitions
+  bool ends_valid_ = false;
 };
 
 }  // namespace cosil

@@ -1,13 +1,19 @@
-// cosil/train/trainer.hpp — the training loop of the reference schedule (algorithms.md §3.5–§3.8).
+// cosil/train/trainer.hpp — the training loop of the reference schedule (docs/algorithms.md §3.5–§3.8), for
+// any Agent (cosil/learner/agent.hpp): it never asks which method it runs.
 //
 //   warm-up: uniform-random episodes while env_steps < n_init·L_max, then floor(ρ·env_steps) updates;
-//   then, until env_steps ≥ N_total: one episode with the stochastic policy; refresh the α schedules;
-//   ceil(ρ·T_e) updates, each on a fresh batch of B whole episodes; evaluate when due; checkpoint when due.
-// The expert is queried at every observation of every episode, the last one included [D1], also in the
-// warm-up. Evaluation plays K deterministic episodes on a separate environment seeded with seed + 1.
+//   then, until env_steps ≥ N_total: one episode with the agent's training policy (cosil/train/rollout.hpp);
+//   refresh the step-dependent schedules (set_progress); ceil(ρ·T_e) updates, each on a fresh batch (B whole
+//   episodes, or B transitions for the Markovian methods); evaluate when due; checkpoint when due.
+// For a method with needs_expert the expert is queried at every observation of every episode, the last one
+// included [D1], also in the warm-up; the trainer then requires a PrivilegedEnv and an Expert. Other methods
+// (SAC, TD3) train on a plain Env. Evaluation plays K deterministic episodes on a separate environment seeded
+// with seed + 1.
 //
 // Outputs in the run folder, each written atomically (temporary file, then rename):
-//   progress.csv  one row per evaluation (columns in `progress_header`)
+//   progress.csv  one row per evaluation: env_step, episodes, updates, wall_s, eval_return, eval_success,
+//                 eval_length, then the agent's statistic_names (means over the updates since the previous
+//                 evaluation)
 //   summary.json  configuration, seed, final and best evaluation, wall time, updates/s, version, flags
 //   policy.cosil  the actor's parameters (deployable); checkpoint.cosil  actor, critics, target, log α
 // A progress line goes to the terminal when stderr is one. SIGINT (Ctrl-C) ends the run cleanly: the
@@ -23,14 +29,17 @@
 #include <functional>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <unistd.h>
 #include <vector>
 
 #include "cosil/core/concepts.hpp"
+#include "cosil/core/io.hpp"
 #include "cosil/core/version.hpp"
+#include "cosil/learner/agent.hpp"
 #include "cosil/nn/parallel.hpp"
-#include "cosil/nn/serialize.hpp"
 #include "cosil/replay/episode_replay.hpp"
+#include "cosil/train/rollout.hpp"
 
 #ifndef COSIL_BUILD_FLAGS
 #define COSIL_BUILD_FLAGS "unknown"
@@ -65,13 +74,30 @@ struct TrainConfig {
   }
 };
 
+/// Every field of a TrainConfig that defines a run (the output folder and the terminal display excepted), in one
+/// place: `v(name, member, help)`, as visit_fields(LearnerConfig&) (cosil/train/run_record.hpp).
+template <class C, class V>
+  requires std::is_same_v<std::remove_const_t<C>, TrainConfig>
+void visit_fields(C& c, V&& v) {
+  v("warmup_episodes", c.warmup_episodes, "n_init: uniform-random warm-up episodes (counted in episode limits)");
+  v("iterations", c.iterations, "n_iter: iterations of one episode each");
+  v("env_steps", c.env_steps, "N_total, the environment-step budget (0: limit x (warm-up + iterations))");
+  v("updates_per_step", c.updates_per_step, "rho: gradient updates per collected environment step");
+  v("batch_episodes", c.batch_episodes, "B: episodes per batch (transitions for the Markovian methods)");
+  v("replay_capacity", c.replay_capacity, "replay capacity in transitions");
+  v("eval_interval", c.eval_interval, "evaluate every this many iterations");
+  v("eval_episodes", c.eval_episodes, "K deterministic evaluation episodes");
+  v("checkpoint_interval", c.checkpoint_interval, "checkpoint every this many iterations");
+  v("seed", c.seed, "seed of initialisation, rollouts and updates (evaluation uses seed + 1)");
+}
+
 struct Evaluation {
   long env_steps = 0;
   long episodes = 0;
   long updates = 0;
   double wall_seconds = 0;
   double mean_return = 0, success_rate = 0, mean_length = 0;
-  double alpha = 0, regulariser = 0, critic_loss = 0, actor_loss = 0;
+  std::vector<double> statistics;  ///< the agent's statistic_names, means since the previous evaluation
 };
 
 struct TrainResult {
@@ -97,18 +123,20 @@ inline std::string format_double(double v) {
 }
 }  // namespace detail
 
-/// Deterministic evaluation: K episodes of `learner`'s deterministic policy on `env` (§3.7).
-template <class LearnerT, PrivilegedEnv E>
-Evaluation evaluate(LearnerT& learner, E& env, int episodes, Rng& rng) {
+/// Deterministic evaluation: K episodes of `agent`'s deterministic policy on `env` (§3.7). `agent` is any
+/// Agent, or a deployable cosil::Policy.
+template <class AgentT, Env E>
+Evaluation evaluate(AgentT& agent, E& env, int episodes, Rng& rng) {
   Evaluation ev;
   for (int i = 0; i < episodes; ++i) {
-    auto state = learner.initial_state();
+    auto state = agent.initial_state();
     auto obs = env.reset(rng);
     double ret = 0;
     int steps = 0;
     Step<observation_t<E>> st{};
     do {
-      st = env.step(learner.act(state, obs, true, rng));
+      if constexpr (requires { agent.act(state, obs, true, rng); }) st = env.step(agent.act(state, obs, true, rng));
+      else st = env.step(agent.act(state, obs));
       ret += st.reward;
       obs = st.observation;
       ++steps;
@@ -120,24 +148,31 @@ Evaluation evaluate(LearnerT& learner, E& env, int episodes, Rng& rng) {
   return ev;
 }
 
-template <class LearnerT, PrivilegedEnv E, class X>
-  requires Expert<X, E>
+/// The training loop. `Labels` is rollout::ExpertLabels<X> (the expert is queried) or rollout::NoLabels; the
+/// constructors choose it, so `Trainer(agent, env, eval_env, expert, config)` and
+/// `Trainer(agent, env, eval_env, config)` both deduce.
+template <Agent AgentT, Env E, class Labels>
 class Trainer {
  public:
   using ReplayT = EpisodeReplay<observation_space_t<E>, action_space_t<E>>;
   using EpisodeT = typename ReplayT::EpisodeT;
+  static_assert(std::is_same_v<typename AgentT::Space, action_space_t<E>>,
+                "cosil::Trainer: the agent's ActionSpace is not the environment's");
 
-  /// `describe` writes the run's configuration into summary.json (a JSON object's members).
-  Trainer(LearnerT& learner, E& env, E& eval_env, X expert, TrainConfig config, std::string describe_json = "")
-      : learner_(learner), env_(env), eval_env_(eval_env), expert_(std::move(expert)), config_(std::move(config)),
-        describe_(std::move(describe_json)), replay_(config_.replay_capacity), rng_(config_.seed),
-        eval_rng_(config_.seed + 1) {
-    config_.validate();
-    limit_ = env_.episode_limit();
-    require(limit_ >= 1, "episode_limit", limit_, "must be >= 1");
-    total_ = config_.env_steps > 0 ? config_.env_steps
-                                   : static_cast<long>(limit_) * (config_.warmup_episodes + config_.iterations);
-    learner_.reserve(config_.batch_episodes * (limit_ + 1));
+  /// With a state expert: for every method, required by those with needs_expert. `describe_json` writes the
+  /// run's configuration into summary.json (a JSON object's members).
+  template <class X>
+    requires Expert<X, E> && std::is_same_v<Labels, rollout::ExpertLabels<X>>
+  Trainer(AgentT& agent, E& env, E& eval_env, X expert, TrainConfig config, std::string describe_json = "")
+      : Trainer(agent, env, eval_env, Labels{std::move(expert)}, std::move(config), std::move(describe_json), 0) {}
+
+  /// Without an expert: only for methods that do not need one (SAC, TD3, their Markovian forms).
+  Trainer(AgentT& agent, E& env, E& eval_env, TrainConfig config, std::string describe_json = "")
+    requires std::is_same_v<Labels, rollout::NoLabels>
+      : Trainer(agent, env, eval_env, Labels{}, std::move(config), std::move(describe_json), 0) {
+    static_assert(!AgentT::needs_expert,
+                  "cosil::Trainer: this method learns from a state expert (needs_expert): train it on a PrivilegedEnv "
+                  "and pass an Expert of that environment");
   }
 
   long total_env_steps() const { return total_; }
@@ -180,20 +215,33 @@ class Trainer {
   }
 
  private:
+  Trainer(AgentT& agent, E& env, E& eval_env, Labels labels, TrainConfig config, std::string describe_json, int)
+      : learner_(agent), env_(env), eval_env_(eval_env), labels_(std::move(labels)), config_(std::move(config)),
+        describe_(std::move(describe_json)), replay_(config_.replay_capacity), rng_(config_.seed),
+        eval_rng_(config_.seed + 1) {
+    config_.validate();
+    limit_ = env_.episode_limit();
+    require(limit_ >= 1, "episode_limit", limit_, "must be >= 1");
+    total_ = config_.env_steps > 0 ? config_.env_steps
+                                   : static_cast<long>(limit_) * (config_.warmup_episodes + config_.iterations);
+    learner_.reserve(config_.batch_episodes * (limit_ + 1));
+  }
+
   static double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
-  /// One episode (uniform-random or the stochastic policy), stored whole; returns its length.
+  /// One episode (uniform-random or the agent's training policy), stored whole; returns its length.
   int collect(bool random) {
     auto obs = env_.reset(rng_);
-    episode_.begin(obs, expert_(env_.state()));
+    episode_.begin(obs, labels_(env_));
     auto state = learner_.initial_state();
+    const auto policy = rollout::training_policy(learner_);
     int steps = 0;
     Step<observation_t<E>> st{};
     do {
-      const auto a = random ? action_space_t<E>::sample(rng_) : learner_.act(state, obs, false, rng_);
+      const auto a = random ? rollout::UniformRandom{}(learner_, state, obs, rng_) : policy(learner_, state, obs, rng_);
       st = env_.step(a);
       ++steps;
-      episode_.record(a, st.reward, st.terminated, st.observation, expert_(env_.state()));
+      episode_.record(a, st.reward, st.terminated, st.observation, labels_(env_));
       obs = st.observation;
     } while (!st.done() && steps < limit_ && !detail::interrupt_flag().load());
     if (detail::interrupt_flag().load() && !st.done() && steps < limit_) return steps;  // dropped
@@ -205,12 +253,13 @@ class Trainer {
   }
 
   void run_updates(long count) {
+    constexpr std::size_t K = AgentT::statistic_names.size();
     for (long u = 0; u < count && !detail::interrupt_flag().load(); ++u) {
-      replay_.sample(config_.batch_episodes, rng_, batch_);
-      const UpdateStats s = learner_.update(batch_);
-      sums_[0] += s.critic_loss;
-      sums_[1] += s.actor_loss;
-      sums_[2] += s.regulariser;
+      if constexpr (AgentT::sampling == Sampling::transitions) replay_.sample_transitions(config_.batch_episodes, rng_, batch_);
+      else replay_.sample(config_.batch_episodes, rng_, batch_);
+      const Statistics s = learner_.update(batch_);
+      require(s.size() == static_cast<int>(K), "statistics of an update", s.size(), "differ from the method's statistic_names");
+      for (std::size_t k = 0; k < K; ++k) sums_[k] += s[static_cast<int>(k)].value;
       ++sum_count_;
       ++updates_;
       if (terminal_ && (updates_ % 20 == 0)) progress_line();
@@ -229,12 +278,11 @@ class Trainer {
     ev.episodes = episodes_;
     ev.updates = updates_;
     ev.wall_seconds = now() - start_;
-    ev.alpha = learner_.alpha();
     const double n = sum_count_ ? static_cast<double>(sum_count_) : std::nan("");
-    ev.critic_loss = sums_[0] / n;
-    ev.actor_loss = sums_[1] / n;
-    ev.regulariser = sums_[2] / n;
-    sums_[0] = sums_[1] = sums_[2] = 0;
+    for (std::size_t k = 0; k < AgentT::statistic_names.size(); ++k) {
+      ev.statistics.push_back(sums_[k] / n);
+      sums_[k] = 0;
+    }
     sum_count_ = 0;
     result_.evaluations.push_back(ev);
     result_.final_eval = ev;
@@ -245,11 +293,10 @@ class Trainer {
     if (terminal_) progress_line();
   }
 
-  static constexpr const char* stat_name() { return LearnerT::is_cosil ? "divergence" : "entropy"; }
-
-  std::string progress_header() const {
-    return std::string("env_step,episodes,updates,wall_s,eval_return,eval_success,eval_length,alpha,") + stat_name() +
-           ",critic_loss,actor_loss";
+  static std::string progress_header() {
+    std::string h = "env_step,episodes,updates,wall_s,eval_return,eval_success,eval_length";
+    for (const char* name : AgentT::statistic_names) h += std::string(",") + name;
+    return h;
   }
 
   void write_progress() const {
@@ -257,16 +304,14 @@ class Trainer {
     std::ostringstream csv;
     csv << progress_header() << "\n";
     for (const auto& e : result_.evaluations) {
-      // SAC's statistic is reported as the entropy ⟨H⟩ = −⟨log π⟩
-      const double stat = LearnerT::is_cosil ? e.regulariser : -e.regulariser;
       csv << e.env_steps << ',' << e.episodes << ',' << e.updates << ',' << detail::format_double(e.wall_seconds) << ','
           << detail::format_double(e.mean_return) << ',' << detail::format_double(e.success_rate) << ','
-          << detail::format_double(e.mean_length) << ',' << detail::format_double(e.alpha) << ','
-          << detail::format_double(stat) << ',' << detail::format_double(e.critic_loss) << ','
-          << detail::format_double(e.actor_loss) << '\n';
+          << detail::format_double(e.mean_length);
+      for (double v : e.statistics) csv << ',' << detail::format_double(v);
+      csv << '\n';
     }
     const std::string text = csv.str();
-    nn::io::write_atomically(config_.out / "progress.csv", std::vector<unsigned char>(text.begin(), text.end()));
+    io::write_atomically(config_.out / "progress.csv", std::vector<unsigned char>(text.begin(), text.end()));
   }
 
   static std::string eval_json(const Evaluation& e) {
@@ -280,7 +325,8 @@ class Trainer {
     if (config_.out.empty()) return;
     std::ostringstream j;
     const double wall = result_.wall_seconds;
-    j << "{\n  \"cosil_version\": \"" << version << "\",\n  \"build_flags\": \"" << COSIL_BUILD_FLAGS << "\",\n";
+    j << "{\n  \"cosil_version\": \"" << version << "\",\n  \"build_flags\": \"" << COSIL_BUILD_FLAGS << "\",\n  \"agent\": \""
+      << AgentT::method << "\",\n";
     if (!describe_.empty()) j << "  " << describe_ << ",\n";
     j << "  \"seed\": " << config_.seed << ",\n  \"threads\": " << nn::num_threads() << ",\n  \"env_steps_budget\": " << total_
       << ",\n  \"env_steps\": " << result_.env_steps << ",\n  \"episodes\": " << result_.episodes << ",\n  \"updates\": " << result_.updates
@@ -291,7 +337,7 @@ class Trainer {
       << ",\n  \"interrupted\": " << (result_.interrupted ? "true" : "false")
       << ",\n  \"final_eval\": " << eval_json(result_.final_eval) << ",\n  \"best_eval\": " << eval_json(result_.best_eval) << "\n}\n";
     const std::string text = j.str();
-    nn::io::write_atomically(config_.out / "summary.json", std::vector<unsigned char>(text.begin(), text.end()));
+    io::write_atomically(config_.out / "summary.json", std::vector<unsigned char>(text.begin(), text.end()));
   }
 
   void checkpoint() const {
@@ -305,27 +351,33 @@ class Trainer {
     const double sps = wall > 0 ? env_steps_ / wall : 0, ups = wall > 0 ? updates_ / wall : 0;
     const double eta = sps > 0 ? (total_ - env_steps_) / sps : 0;
     const auto& e = result_.final_eval;
-    std::fprintf(stderr, "\r  %ld/%ld env steps  %.0f steps/s  %.1f updates/s  ETA %.0fs  | eval return %.3f success %.2f  alpha %.3g   ",
-                 env_steps_, total_, sps, ups, eta, e.mean_return, e.success_rate, learner_.alpha());
+    std::fprintf(stderr, "\r  %ld/%ld env steps  %.0f steps/s  %.1f updates/s  ETA %.0fs  | eval return %.3f success %.2f   ",
+                 env_steps_, total_, sps, ups, eta, e.mean_return, e.success_rate);
     std::fflush(stderr);
   }
 
-  LearnerT& learner_;
+  AgentT& learner_;
   E& env_;
   E& eval_env_;
-  X expert_;
+  Labels labels_;
   TrainConfig config_;
   std::string describe_;
   ReplayT replay_;
   Rng rng_, eval_rng_;
   EpisodeT episode_;
-  EpisodeBatch<typename LearnerT::Scalar> batch_;
+  EpisodeBatch<typename AgentT::Scalar> batch_;
   TrainResult result_;
   long env_steps_ = 0, episodes_ = 0, updates_ = 0, total_ = 0, last_eval_iteration_ = -1;
   int limit_ = 1;
-  double start_ = 0, sums_[3] = {0, 0, 0};
+  double start_ = 0;
+  std::array<double, AgentT::statistic_names.size()> sums_{};
   long sum_count_ = 0;
   bool terminal_ = false;
 };
+
+template <class A, class E, class X>
+Trainer(A&, E&, E&, X, TrainConfig, std::string = "") -> Trainer<A, E, rollout::ExpertLabels<X>>;
+template <class A, class E>
+Trainer(A&, E&, E&, TrainConfig, std::string = "") -> Trainer<A, E, rollout::NoLabels>;
 
 }  // namespace cosil

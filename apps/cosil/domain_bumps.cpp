@@ -17,8 +17,7 @@ DomainEntry bumps_1d_entry() {
   d.eval_interval = 5;
   d.eval_episodes = 20;
   d.target_divergence = 1.0;
-  using D = Domain<mujoco::Bumps1D, mujoco::Bumps1DExpert, CrossEntropy>;
-  return {d, &D::train, &D::eval};
+  return make_entry<mujoco::Bumps1D, mujoco::Bumps1DExpert>(d);
 }
 
 DomainEntry bumps_2d_entry() {
@@ -33,7 +32,6 @@ DomainEntry bumps_2d_entry() {
   d.eval_interval = 5;
   d.eval_episodes = 20;
   d.target_divergence = 1.0;
-  using D = Domain<mujoco::Bumps2D, mujoco::Bumps2DExpert, CrossEntropy>;
-  return {d, &D::train, &D::eval};
+  return make_entry<mujoco::Bumps2D, mujoco::Bumps2DExpert>(d);
 }
 }  // namespace cosil::app

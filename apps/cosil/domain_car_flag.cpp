@@ -14,7 +14,6 @@ DomainEntry car_flag_entry() {
   d.eval_interval = 5;
   d.eval_episodes = 20;
   d.target_divergence = 1.0;  // squared action units [D14]
-  using D = Domain<envs::CarFlag, envs::CarFlagExpert, SquaredDistance>;
-  return {d, &D::train, &D::eval};
+  return make_entry<envs::CarFlag, envs::CarFlagExpert>(d);
 }
 }  // namespace cosil::app

@@ -23,15 +23,13 @@ DomainEntry lunarlander_p_entry() {
   DomainInfo d = lunarlander_defaults();
   d.name = "lunarlander-p";
   d.description = "LunarLander-P (Box2D, 160 steps): sees x, y, angle and leg contacts; must infer the velocities";
-  using D = Domain<box2d::LunarLanderP, box2d::LunarLanderHeuristic, SquaredDistance>;
-  return {d, &D::train, &D::eval};
+  return make_entry<box2d::LunarLanderP, box2d::LunarLanderHeuristic>(d);
 }
 
 DomainEntry lunarlander_v_entry() {
   DomainInfo d = lunarlander_defaults();
   d.name = "lunarlander-v";
   d.description = "LunarLander-V (Box2D, 160 steps): sees vx, vy, angular velocity and leg contacts; must infer the pose";
-  using D = Domain<box2d::LunarLanderV, box2d::LunarLanderHeuristic, SquaredDistance>;
-  return {d, &D::train, &D::eval};
+  return make_entry<box2d::LunarLanderV, box2d::LunarLanderHeuristic>(d);
 }
 }  // namespace cosil::app

@@ -1,4 +1,4 @@
-// cosil/memory/packed.hpp — the packed, time-major layout of a batch of sequences of different lengths.
+// cosil/nn/packed.hpp — the packed, time-major layout of a batch of sequences of different lengths.
 //
 // The idea of PyTorch's PackedSequence: the B sequences are sorted by length (longest first), and time step
 // t holds one column for each sequence still running at t, i.e. the first batch_size(t) sequences. Columns
@@ -16,7 +16,7 @@
 
 #include "cosil/core/error.hpp"
 
-namespace cosil::memory {
+namespace cosil::nn {
 
 class PackedLayout {
  public:
@@ -30,7 +30,14 @@ class PackedLayout {
     require(b >= 1, "number of sequences", b, "must be >= 1");
     order_.resize(lengths.size());
     std::iota(order_.begin(), order_.end(), 0);
-    std::stable_sort(order_.begin(), order_.end(), [&](int x, int y) { return lengths[x] > lengths[y]; });
+    // A stable insertion sort by decreasing length: std::stable_sort allocates a temporary buffer on every call,
+    // and a batch is only B (≈ 32) sequences.
+    for (std::size_t i = 1; i < order_.size(); ++i) {
+      const int x = order_[i];
+      std::size_t j = i;
+      for (; j > 0 && lengths[static_cast<std::size_t>(order_[j - 1])] < lengths[static_cast<std::size_t>(x)]; --j) order_[j] = order_[j - 1];
+      order_[j] = x;
+    }
     sorted_lengths_.resize(lengths.size());
     rank_.resize(lengths.size());
     for (int r = 0; r < b; ++r) {
@@ -67,9 +74,9 @@ class PackedLayout {
   int steps_ = 0;
 };
 
-}  // namespace cosil::memory
+}  // namespace cosil::nn
 
-namespace cosil::memory {
+namespace cosil::nn {
 
 /// Splits the sorted sequences into `parts` contiguous rank ranges of about equal total length: the
 /// recurrences of different sequences are independent, so each thread runs the whole time loop for its
@@ -88,9 +95,9 @@ inline void partition_by_length(const PackedLayout& layout, int parts, std::vect
   }
 }
 
-}  // namespace cosil::memory
+}  // namespace cosil::nn
 
-namespace cosil::memory {
+namespace cosil::nn {
 
 /// Padded time-major (features × T·B, column t·B + b = step t of sequence b) → packed (features × total).
 /// Steps beyond a sequence's length are ignored.
@@ -110,4 +117,4 @@ void unpack(const PackedLayout& layout, const Packed& packed, int padded_steps, 
     for (int r = 0; r < layout.batch_size(t); ++r) padded.col(t * B + layout.original(r)) = packed.col(layout.column(t, r));
 }
 
-}  // namespace cosil::memory
+}  // namespace cosil::nn

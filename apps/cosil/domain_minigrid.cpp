@@ -24,8 +24,7 @@ DomainEntry minigrid_memory_entry() {
   d.name = "minigrid-memory";
   d.description = "Minigrid-Memory S17 (7x7x3 view, 100 steps): remember the cue object, go to its match";
   d.target_divergence = 1.0;  // nats
-  using D = Domain<envs::MinigridMemory, envs::MinigridMemoryExpert, CrossEntropy>;
-  return {d, &D::train, &D::eval};
+  return make_entry<envs::MinigridMemory, envs::MinigridMemoryExpert>(d);
 }
 
 DomainEntry minigrid_crossing_entry() {
@@ -33,7 +32,6 @@ DomainEntry minigrid_crossing_entry() {
   d.name = "minigrid-crossing";
   d.description = "Minigrid-Crossing S25N10, walls (7x7x3 view, 100 steps): find the openings to the goal";
   d.target_divergence = 0.0;  // the paper's setting for this domain
-  using D = Domain<envs::MinigridCrossing, envs::MinigridCrossingExpert, CrossEntropy>;
-  return {d, &D::train, &D::eval};
+  return make_entry<envs::MinigridCrossing, envs::MinigridCrossingExpert>(d);
 }
 }  // namespace cosil::app

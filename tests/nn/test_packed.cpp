@@ -1,11 +1,11 @@
 #include <catch2/catch.hpp>
 
-#include "cosil/memory/packed.hpp"
+#include "cosil/nn/packed.hpp"
 #include "cosil/nn/types.hpp"
 
-using cosil::memory::PackedLayout;
+using cosil::nn::PackedLayout;
 
-TEST_CASE("PackedLayout sorts by length and shrinks the active batch", "[memory][packed]") {
+TEST_CASE("PackedLayout sorts by length and shrinks the active batch", "[nn][packed]") {
   const PackedLayout layout(std::vector<int>{3, 5, 1, 5});
   CHECK(layout.sequences() == 4);
   CHECK(layout.steps() == 5);
@@ -24,13 +24,13 @@ TEST_CASE("PackedLayout sorts by length and shrinks the active batch", "[memory]
   CHECK_THROWS_AS(PackedLayout(std::vector<int>{}), cosil::Error);
 }
 
-TEST_CASE("pack and unpack are inverse on valid steps and zero the padding", "[memory][packed]") {
+TEST_CASE("pack and unpack are inverse on valid steps and zero the padding", "[nn][packed]") {
   const PackedLayout layout(std::vector<int>{2, 4, 3});
   Eigen::MatrixXd padded(2, 4 * 3);
   for (int c = 0; c < padded.cols(); ++c) padded.col(c).setConstant(c + 1);
   Eigen::MatrixXd packed(2, layout.total()), back(2, 4 * 3);
-  cosil::memory::pack(layout, padded, packed);
-  cosil::memory::unpack(layout, packed, 4, back);
+  cosil::nn::pack(layout, padded, packed);
+  cosil::nn::unpack(layout, packed, 4, back);
   for (int t = 0; t < 4; ++t)
     for (int b = 0; b < 3; ++b) {
       const int len = std::vector<int>{2, 4, 3}[static_cast<std::size_t>(b)];
@@ -39,10 +39,10 @@ TEST_CASE("pack and unpack are inverse on valid steps and zero the padding", "[m
     }
 }
 
-TEST_CASE("partition_by_length balances the total length", "[memory][packed]") {
+TEST_CASE("partition_by_length balances the total length", "[nn][packed]") {
   const PackedLayout layout(std::vector<int>{10, 10, 10, 10, 5, 5, 5, 5});
   std::vector<int> bounds;
-  cosil::memory::partition_by_length(layout, 2, bounds);
+  cosil::nn::partition_by_length(layout, 2, bounds);
   REQUIRE(bounds.size() == 3);
   CHECK(bounds[0] == 0);
   CHECK(bounds[1] == 3);  // 30 of 60 steps

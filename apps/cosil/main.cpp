@@ -2,7 +2,7 @@
 //
 //   cosil train --domain car-flag --method cosil --seed 0 --out runs/car-flag-cosil-0
 //   cosil eval --run runs/car-flag-cosil-0
-//   cosil domains
+//   cosil methods | cosil domains
 #include <cmath>
 #include <csignal>
 #include <cstdint>
@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "app.hpp"
+#include "options.hpp"
 
 namespace cosil::app {
 DomainEntry car_flag_entry();
@@ -74,74 +75,98 @@ const DomainEntry& find_domain(const std::string& name) {
   throw Error("--domain = '" + name + "': unknown domain (available: " + domain_names() + ")");
 }
 
-const char* train_help =
-    "usage: cosil train --domain NAME [options]\n"
-    "Trains one agent with the paper's per-domain defaults (algorithms.md section 4) and writes, in --out:\n"
-    "progress.csv (one row per evaluation), summary.json, run.cfg, policy.cosil, checkpoint.cosil.\n"
-    "options:\n"
-    "  --domain NAME             the domain (see `cosil domains`)\n"
-    "  --method cosil|sac        COSIL (divergence to the state expert) or recurrent SAC (default cosil)\n"
-    "  --memory lstm|gru         the recurrent memory, 128 units (default lstm)\n"
-    "  --seed S                  seed of initialisation, rollouts and updates (default 0; evaluation uses S+1)\n"
-    "  --env-steps N             environment-step budget (default: episode limit x (5 + iterations))\n"
-    "  --target-divergence D     COSIL's target divergence D-bar >= 0 (default: the domain's)\n"
-    "  --target-entropy H        SAC's target entropy (default: -|A|, or 0.7 ln|A| for discrete actions)\n"
-    "  --alpha MODE              adaptive (default), fixed:VALUE, linear, exponential (decay 1 -> 0 / 1e-6)\n"
-    "  --updates-per-step R      updates per collected environment step (default: the domain's)\n"
-    "  --lr X, --alpha-lr X      learning rates (actor and critic; temperature)\n"
-    "  --gamma G                 discount\n"
-    "  --batch B                 episodes per batch (default 32)\n"
-    "  --eval-interval I         evaluate every I iterations (default: the domain's)\n"
-    "  --eval-episodes K         deterministic evaluation episodes (default: the domain's)\n"
-    "  --threads N               threads of the engine (default 1)\n"
-    "  --out DIR                 run folder (default runs/DOMAIN-METHOD-SEED)\n";
+// `--flag` of a configuration field: its name with dashes.
+std::string flag_of(const char* field) {
+  std::string f = field;
+  for (auto& c : f)
+    if (c == '_') c = '-';
+  return f;
+}
+
+/// Every option `cosil train` accepts: the program's fields, the learner's and the trainer's (generated from
+/// visit_fields), and three conveniences: --lr (actor and critic), --batch (batch-episodes), --alpha MODE.
+std::map<std::string, std::string> train_options(RunOptions& o) {
+  std::map<std::string, std::string> allowed;
+  auto add = [&](const char* name, const auto&, const char* help) { allowed[flag_of(name)] = help; };
+  visit_fields(o, add);
+  visit_fields(o.learner, add);
+  visit_fields(o.train, add);
+  allowed["lr"] = "learning rate of actor and critic (sets actor-lr and critic-lr)";
+  allowed["batch"] = "the same as --batch-episodes";
+  allowed["alpha"] = "adaptive | fixed:VALUE | linear | exponential (sets alpha-mode and alpha-fixed)";
+  allowed["out"] = "run folder (default runs/DOMAIN-METHOD-SEED)";
+  return allowed;
+}
+
+std::string train_help() {
+  RunOptions o;
+  std::string h =
+      "usage: cosil train --domain NAME [--method " + method_names() + "] [--memory lstm|gru|none] [options]\n"
+      "Trains one agent with the domain's paper defaults (docs/algorithms.md section 4) and writes, in --out:\n"
+      "progress.csv (one row per evaluation), summary.json, run.cfg, policy.cosil, checkpoint.cosil.\n"
+      "Every option below is also a key of run.cfg (with underscores).\noptions:\n";
+  for (const auto& [flag, help] : train_options(o)) {
+    char line[256];
+    std::snprintf(line, sizeof line, "  --%-24s %s\n", flag.c_str(), help.c_str());
+    h += line;
+  }
+  return h;
+}
+
+/// Parses `--flag value` into `field` with the run record's strict parser, naming the flag on error.
+template <class T>
+void set_from(const Args& a, const std::string& flag, T& field) {
+  if (!a.has(flag)) return;
+  if (!record::parse(a.str(flag), field)) throw Error("--" + flag + " = '" + a.str(flag) + "': not a valid value");
+}
 
 int train(int argc, char** argv) {
-  const Args a(argc, argv, 2,
-               {{"domain", ""}, {"method", ""}, {"memory", ""}, {"seed", ""}, {"env-steps", ""}, {"target-divergence", ""},
-                {"target-entropy", ""}, {"alpha", ""}, {"updates-per-step", ""}, {"lr", ""}, {"alpha-lr", ""}, {"gamma", ""},
-                {"batch", ""}, {"eval-interval", ""}, {"eval-episodes", ""}, {"threads", ""}, {"out", ""}});
+  RunOptions o;
+  const Args a(argc, argv, 2, train_options(o));
   if (a.help()) {
-    std::printf("%s", train_help);
+    std::printf("%s", train_help().c_str());
     return 0;
   }
   if (!a.has("domain")) throw Error("--domain is required (available: " + domain_names() + ")");
   const DomainEntry& d = find_domain(a.str("domain"));
-  RunOptions o;
+  // the domain's defaults first, then every flag given
   o.domain = d.info.name;
-  o.method = a.choice("method", {"cosil", "sac"}, "cosil");
-  o.memory = a.choice("memory", {"lstm", "gru"}, "lstm");
-  o.seed = static_cast<std::uint64_t>(a.integer("seed", 0, 0, 1L << 40));
-  o.threads = static_cast<int>(a.integer("threads", 1, 1, 256));
   auto& l = o.learner;
-  l.gamma = a.real("gamma", d.info.gamma, 0, 1);
-  l.actor_lr = l.critic_lr = a.real("lr", d.info.lr, 0, 1, true);
-  l.alpha_lr = a.real("alpha-lr", d.info.alpha_lr, 0, 1, true);
-  l.target_divergence = a.real("target-divergence", d.info.target_divergence, 0, 1e9);
+  l.gamma = d.info.gamma;
+  l.actor_lr = l.critic_lr = d.info.lr;
+  l.alpha_lr = d.info.alpha_lr;
+  l.target_divergence = d.info.target_divergence;
   l.target_entropy_ratio = d.info.sac_target_ratio;
   l.observation_embedding = d.info.observation_embedding;
-  if (a.has("target-entropy")) l.target_entropy = a.real("target-entropy", 0, -1e9, 1e9);
-  const std::string alpha = a.str("alpha", "adaptive");
-  if (alpha == "adaptive") l.alpha_mode = AlphaMode::adaptive;
-  else if (alpha == "linear") l.alpha_mode = AlphaMode::linear_decay;
-  else if (alpha == "exponential") l.alpha_mode = AlphaMode::exponential_decay;
-  else if (alpha.rfind("fixed:", 0) == 0) {
-    l.alpha_mode = AlphaMode::fixed;
-    char* end = nullptr;
-    l.alpha_fixed = std::strtod(alpha.c_str() + 6, &end);
-    if (*end != '\0' || alpha.size() == 6 || !(l.alpha_fixed >= 0)) throw Error("--alpha = '" + alpha + "': fixed:VALUE needs a number >= 0");
-  } else {
-    throw Error("--alpha = '" + alpha + "': must be adaptive, fixed:VALUE, linear or exponential");
-  }
   auto& t = o.train;
   t.iterations = d.info.iterations;
-  t.env_steps = a.integer("env-steps", 0, 1, 1L << 40);
-  t.updates_per_step = a.real("updates-per-step", d.info.updates_per_step, 0, 1e6, true);
-  t.batch_episodes = static_cast<int>(a.integer("batch", 32, 1, 4096));
-  t.eval_interval = static_cast<int>(a.integer("eval-interval", d.info.eval_interval, 1, 1000000));
-  t.eval_episodes = static_cast<int>(a.integer("eval-episodes", d.info.eval_episodes, 1, 1000000));
-  t.seed = o.seed;
-  t.out = a.str("out", "runs/" + o.domain + "-" + o.method + "-" + std::to_string(o.seed));
+  t.updates_per_step = d.info.updates_per_step;
+  t.eval_interval = d.info.eval_interval;
+  t.eval_episodes = d.info.eval_episodes;
+  if (a.has("lr")) {
+    set_from(a, "lr", l.actor_lr);
+    l.critic_lr = l.actor_lr;
+  }
+  set_from(a, "batch", t.batch_episodes);
+  if (a.has("alpha")) {
+    const std::string alpha = a.str("alpha");
+    if (alpha.rfind("fixed:", 0) == 0) {
+      l.alpha_mode = AlphaMode::fixed;
+      if (!record::parse(alpha.substr(6), l.alpha_fixed) || l.alpha_fixed < 0)
+        throw Error("--alpha = '" + alpha + "': fixed:VALUE needs a number >= 0");
+    } else if (!record::parse(alpha, l.alpha_mode) || l.alpha_mode == AlphaMode::fixed) {
+      throw Error("--alpha = '" + alpha + "': must be adaptive, fixed:VALUE, linear or exponential");
+    }
+  }
+  auto set = [&](const char* name, auto& field, const char*) { set_from(a, flag_of(name), field); };
+  visit_fields(o, set);
+  visit_fields(o.learner, set);
+  visit_fields(o.train, set);
+  o.domain = d.info.name;
+  find_method(o.method);
+  with_memory(o.memory, []<class M>() { return 0; });  // names an unknown memory
+  if (o.threads < 1 || o.threads > 256) throw Error("--threads = " + std::to_string(o.threads) + ": must be in [1, 256]");
+  t.out = a.str("out", "runs/" + o.domain + "-" + o.method + "-" + std::to_string(t.seed));
   l.validate();
   t.validate();
   nn::set_num_threads(o.threads);
@@ -153,19 +178,29 @@ int eval(int argc, char** argv) {
   if (a.help()) {
     std::printf(
         "usage: cosil eval --run DIR [--episodes K] [--seed S]\n"
-        "Plays K deterministic episodes (default: the run's evaluation count) of the run's saved policy on a fresh\n"
-        "environment seeded with S (default: the run's seed + 1) and prints one JSON line.\n");
+        "Plays K deterministic episodes (default: the run's evaluation count) of the run's saved policy (policy.cosil,\n"
+        "through cosil::Policy) on a fresh environment seeded with S (default: the run's seed + 1); prints one JSON line.\n");
     return 0;
   }
   if (!a.has("run")) throw Error("--run DIR is required");
   const std::filesystem::path dir = a.str("run");
-  const auto kv = read_run_config(dir);
-  const DomainEntry& d = find_domain(kv.at("domain"));
-  const int fallback = kv.count("eval_episodes") ? std::stoi(kv.at("eval_episodes")) : d.info.eval_episodes;
-  const int episodes = static_cast<int>(a.integer("episodes", fallback, 1, 10000000));
-  const auto seed = static_cast<std::uint64_t>(a.integer("seed", std::stol(kv.at("seed")) + 1, 0, 1L << 40));
+  const RunOptions o = read_run_config(dir);
+  const DomainEntry& d = find_domain(o.domain);
+  const int episodes = static_cast<int>(a.integer("episodes", o.train.eval_episodes, 1, 10000000));
+  const auto seed = static_cast<std::uint64_t>(a.integer("seed", static_cast<long>(o.train.seed) + 1, 0, 1L << 40));
   nn::set_num_threads(static_cast<int>(a.integer("threads", 1, 1, 256)));
-  return d.eval(kv, dir, episodes, seed);
+  return d.eval(o, dir, episodes, seed);
+}
+
+int list_methods() {
+  for (const auto& m : methods)
+    std::printf("%-8s %s\n%-8s actions: %s%s%s; expert: %s; docs/algorithms.md section %s\n", std::string(m.name).c_str(),
+                std::string(m.summary).c_str(), "", m.discrete ? "discrete" : "", m.discrete && m.continuous ? ", " : "",
+                m.continuous ? "continuous" : "", m.needs_expert ? "needed (PrivilegedEnv)" : "not used",
+                std::string(m.section).c_str());
+  std::printf("memories: --memory lstm (LSTM(128), default) | gru (GRU(128)) | none (Markovian: current observation only, "
+              "transition replay; docs/algorithms.md section 2.12)\n");
+  return 0;
 }
 
 // progress.csv of one run: the header and the rows as numbers
@@ -264,7 +299,7 @@ int summarize(int argc, char** argv) {
       out << k << ',' << st << ',' << a << ',' << b << ',' << c << ',' << d << ',' << all.size() << '\n';
     }
     const std::string text = out.str();
-    nn::io::write_atomically(curve, std::vector<unsigned char>(text.begin(), text.end()));
+    io::write_atomically(curve, std::vector<unsigned char>(text.begin(), text.end()));
     std::printf("learning curve: %s (%zu evaluations)\n", curve.c_str(), shortest);
   }
   return 0;
@@ -286,9 +321,10 @@ int main(int argc, char** argv) {
   const char* usage =
       "usage: cosil <command> [options]    (cosil <command> --help)\n"
       "commands:\n"
-      "  train     train an agent on a domain (COSIL or recurrent SAC)\n"
+      "  train     train an agent on a domain (any method of `cosil methods`)\n"
       "  eval      evaluate a saved run's policy\n"
       "  summarize final results (mean +- std over runs) and learning curves\n"
+      "  methods   list the methods and what each needs\n"
       "  domains   list the domains and their defaults\n";
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     std::printf("%s", usage);
@@ -299,6 +335,7 @@ int main(int argc, char** argv) {
     if (command == "train") return cosil::app::train(argc, argv);
     if (command == "eval") return cosil::app::eval(argc, argv);
     if (command == "domains") return cosil::app::domains();
+    if (command == "methods") return cosil::app::list_methods();
     if (command == "summarize") return cosil::app::summarize(argc, argv);
     std::fprintf(stderr, "cosil: unknown command '%s'\n%s", argv[1], usage);
     return 2;

@@ -1,0 +1,15 @@
+# The cosil program (train, eval, methods, domains, summarize): the product, installed with the package.
+cosil_add_program(cosil_cli cosil/main.cpp cosil/domain_car_flag.cpp cosil/domain_minigrid.cpp)
+set_target_properties(cosil_cli PROPERTIES OUTPUT_NAME cosil)
+# The physics domains join the program when their adapter is on (cmake/CosilAdapters.cmake).
+if(COSIL_HAVE_BOX2D)
+  target_sources(cosil_cli PRIVATE cosil/domain_lunarlander.cpp)
+  target_link_libraries(cosil_cli PRIVATE cosil::box2d)
+endif()
+if(COSIL_HAVE_MUJOCO)
+  target_sources(cosil_cli PRIVATE cosil/domain_bumps.cpp)
+  target_link_libraries(cosil_cli PRIVATE cosil::mujoco)
+endif()
+if(COSIL_INSTALL)
+  install(TARGETS cosil_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

@@ -1,0 +1,152 @@
+// The cosil program's composition: for a domain (environment + state expert + the paper's defaults), a method and
+// a memory, the method table (cosil/learner/methods.hpp) gives the composed agent type at compile time; this file
+// trains it, or evaluates a saved run through cosil::Policy.
+#pragma once
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "cosil/cosil.hpp"
+#include "cosil/learner/methods.hpp"
+#include "cosil/learner/policy.hpp"
+#include "cosil/train/run_record.hpp"
+#include "cosil/train/trainer.hpp"
+
+namespace cosil::app {
+
+/// A domain's defaults (docs/algorithms.md §4.2, §4.3).
+struct DomainInfo {
+  std::string name;
+  std::string description;
+  int iterations = 1000;
+  double updates_per_step = 1.0;
+  double gamma = 0.9;
+  double lr = 3e-4;
+  double alpha_lr = 3e-4;
+  int eval_interval = 5;
+  int eval_episodes = 20;
+  double target_divergence = 1.0;  ///< COSIL D̄
+  double sac_target_ratio = 0.7;   ///< discrete SAC: H̄ = ratio·ln|A| (continuous: −|A|)
+  int observation_embedding = 32;
+  bool discrete = false;           ///< the action space (for `cosil methods` and early refusals)
+};
+
+/// Everything `cosil train` was asked for, resolved against the domain's defaults.
+struct RunOptions {
+  std::string domain, method = "cosil", memory = "lstm";
+  int threads = 1;
+  LearnerConfig learner;
+  TrainConfig train;
+};
+
+/// The program's own fields of a run, beside the learner's and the trainer's (visit_fields).
+template <class C, class V>
+  requires std::is_same_v<std::remove_const_t<C>, RunOptions>
+void visit_fields(C& o, V&& v) {
+  v("domain", o.domain, "the domain (cosil domains)");
+  v("method", o.method, "the method (cosil methods)");
+  v("memory", o.memory, "lstm | gru | none");
+  v("threads", o.threads, "threads of the engine");
+}
+
+/// summary.json's description of the run: every field of the three configurations.
+inline std::string describe_json(const RunOptions& o) {
+  return record::json_members(o) + ",\n  \"learner\": {" + record::json_members(o.learner) + "},\n  \"train\": {" +
+         record::json_members(o.train) + "}";
+}
+
+/// run.cfg: every field, from which `cosil eval` (and a resumed run) rebuilds the run.
+inline void write_run_config(const RunOptions& o) {
+  std::string text = "# cosil run configuration (cosil train); every key is required\n";
+  record::append_lines(o, text);
+  record::append_lines(o.learner, text);
+  record::append_lines(o.train, text);
+  io::write_atomically(o.train.out / "run.cfg", std::vector<unsigned char>(text.begin(), text.end()));
+}
+
+/// Reads run.cfg strictly: an unknown, missing, repeated or malformed key is refused, naming it.
+inline RunOptions read_run_config(const std::filesystem::path& dir) {
+  const auto file = dir / "run.cfg";
+  if (!std::filesystem::exists(file)) throw IoError("no run.cfg in " + dir.string() + " (is it a folder written by `cosil train`?)");
+  auto kv = record::KeyValues::read(file);
+  RunOptions o;
+  kv.fill(o);
+  kv.fill(o.learner);
+  kv.fill(o.train);
+  kv.refuse_unknown();
+  o.train.out = dir;
+  o.learner.validate();
+  o.train.validate();
+  return o;
+}
+
+template <class Env, class ExpertT, class AgentT>
+int train_with(const RunOptions& o) {
+  AgentT agent = AgentT::template for_observations<typename Env::ObservationSpace>(o.learner, o.train.seed);
+  Env env, eval_env;
+  std::filesystem::create_directories(o.train.out);
+  write_run_config(o);
+  auto go = [&](auto& trainer) {
+    std::printf("cosil train: %s, %s, memory %s, seed %llu, %ld env steps, %d thread(s) -> %s\n", o.domain.c_str(),
+                o.method.c_str(), o.memory.c_str(), static_cast<unsigned long long>(o.train.seed), trainer.total_env_steps(),
+                o.threads, o.train.out.string().c_str());
+    const TrainResult r = trainer.run();
+    std::printf("%s after %ld env steps, %ld updates, %.0f s (%.1f updates/s): eval return %.3f, success %.2f (best %.2f at %ld steps)\n",
+                r.interrupted ? "interrupted" : "done", r.env_steps, r.updates, r.wall_seconds,
+                r.wall_seconds > 0 ? r.updates / r.wall_seconds : 0.0, r.final_eval.mean_return, r.final_eval.success_rate,
+                r.best_eval.success_rate, r.best_eval.env_steps);
+    std::printf("results: %s/progress.csv, summary.json, policy.cosil\n", o.train.out.string().c_str());
+    return r.interrupted ? 130 : 0;
+  };
+  if constexpr (AgentT::needs_expert) {
+    Trainer trainer(agent, env, eval_env, ExpertT{}, o.train, describe_json(o));
+    return go(trainer);
+  } else {
+    Trainer trainer(agent, env, eval_env, o.train, describe_json(o));  // the expert is never queried
+    return go(trainer);
+  }
+}
+
+template <class Env, class Memory>
+int eval_with(const RunOptions& o, const std::filesystem::path& dir, int episodes, std::uint64_t seed) {
+  auto policy = Policy<typename Env::ActionSpace, Memory>::template load<typename Env::ObservationSpace>(dir / "policy.cosil");
+  Env env;
+  Rng rng(seed);
+  const Evaluation ev = evaluate(policy, env, episodes, rng);
+  std::printf("{\"run\": \"%s\", \"domain\": \"%s\", \"method\": \"%s\", \"episodes\": %d, \"seed\": %llu, \"return\": %.6g, "
+              "\"success\": %.6g, \"length\": %.6g}\n",
+              dir.string().c_str(), o.domain.c_str(), o.method.c_str(), episodes, static_cast<unsigned long long>(seed),
+              ev.mean_return, ev.success_rate, ev.mean_length);
+  return 0;
+}
+
+/// One domain's entry points: method × memory dispatched through the method table.
+template <class Env, class ExpertT>
+struct Domain {
+  using Space = typename Env::ActionSpace;
+  static int train(const RunOptions& o) {
+    return with_memory(o.memory, [&]<class M>() {
+      return with_method<Space, M>(o.method, [&]<class AgentT>() { return train_with<Env, ExpertT, AgentT>(o); });
+    });
+  }
+  static int eval(const RunOptions& o, const std::filesystem::path& dir, int episodes, std::uint64_t seed) {
+    find_method(o.method);
+    return with_memory(o.memory, [&]<class M>() { return eval_with<Env, M>(o, dir, episodes, seed); });
+  }
+};
+
+/// The registry entry of one domain, implemented in its own translation unit (domain_*.cpp).
+struct DomainEntry {
+  DomainInfo info;
+  int (*train)(const RunOptions&);
+  int (*eval)(const RunOptions&, const std::filesystem::path&, int, std::uint64_t);
+};
+
+template <class Env, class ExpertT>
+DomainEntry make_entry(DomainInfo info) {
+  info.discrete = Env::ActionSpace::is_discrete;
+  return {std::move(info), &Domain<Env, ExpertT>::train, &Domain<Env, ExpertT>::eval};
+}
+
+}  // namespace cosil::app

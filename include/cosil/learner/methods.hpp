@@ -1,0 +1,88 @@
+// cosil/learner/methods.hpp — the one method table: a method's name → its composed type, for a given action
+// space and memory. The cosil program, the tests and the docs read it; `cosil methods` prints it.
+//
+//   cosil::with_method<cosil::Box<1>, cosil::memory::Lstm<128>>("td3", [&]<class Agent>() { ... });
+//   cosil::with_memory("gru", [&]<class Memory>() { ... });
+//
+// COSIL's divergence follows the action space (docs/algorithms.md §2.1): the cross-entropy for Discrete<N> [D4],
+// the squared distance on tanh(m) for Box<D> [D2]; DAgger imitates with the same divergence.
+#pragma once
+
+#include <array>
+#include <string>
+#include <string_view>
+#include <type_traits>
+
+#include "cosil/core/error.hpp"
+#include "cosil/core/spaces.hpp"
+#include "cosil/divergence/divergence.hpp"
+#include "cosil/learner/dagger.hpp"
+#include "cosil/learner/learner.hpp"
+#include "cosil/learner/td3.hpp"
+#include "cosil/memory/memory.hpp"
+
+namespace cosil {
+
+/// COSIL's (and DAgger's) divergence for an action space.
+template <ActionSpace Space>
+using imitation_divergence_t = std::conditional_t<Space::is_discrete, CrossEntropy, SquaredDistance>;
+
+struct MethodInfo {
+  std::string_view name;
+  std::string_view summary;
+  std::string_view section;  ///< of docs/algorithms.md
+  bool discrete, continuous;  ///< the action spaces it supports
+  bool needs_expert;
+};
+
+inline constexpr std::array<MethodInfo, 4> methods{{
+    {"cosil", "COSIL: soft actor-critic whose entropy bonus is a divergence to the state expert, alpha tuned to D-bar",
+     "2.2, 2.3", true, true, true},
+    {"sac", "recurrent SAC (continuous) or SAC-Discrete: the entropy bonus, no expert", "2.5, 2.6", true, true, false},
+    {"td3", "recurrent TD3: deterministic actor, target-policy smoothing, min of both Q heads, no expert", "2.7", false, true,
+     false},
+    {"dagger", "DAgger: behaviour cloning on the learner's own rollouts, labelled online by the state expert", "2.8", true,
+     true, true},
+}};
+
+inline std::string method_names() {
+  std::string s;
+  for (const auto& m : methods) s += (s.empty() ? "" : "|") + std::string(m.name);
+  return s;
+}
+
+inline const MethodInfo& find_method(std::string_view name) {
+  for (const auto& m : methods)
+    if (m.name == name) return m;
+  throw Error("--method = '" + std::string(name) + "': unknown method (available: " + method_names() + ")");
+}
+
+/// Calls `f.template operator()<Agent>()` with the composed type of method `name` for this action space and
+/// memory; an error names the method when it does not support the action space.
+template <ActionSpace Space, memory::Memory M, class F>
+decltype(auto) with_method(std::string_view name, F&& f) {
+  const MethodInfo& info = find_method(name);
+  if (Space::is_discrete ? !info.discrete : !info.continuous)
+    throw Error("--method = '" + std::string(name) + "': supports " + (info.discrete ? "discrete" : "continuous") +
+                " actions only, and this domain's are " + (Space::is_discrete ? "discrete" : "continuous"));
+  using D = imitation_divergence_t<Space>;
+  if (name == "sac") return f.template operator()<Learner<Entropy, Space, M>>();
+  if (name == "dagger") return f.template operator()<Dagger<D, Space, M>>();
+  if constexpr (!Space::is_discrete)
+    if (name == "td3") return f.template operator()<Td3<Space, M>>();
+  return f.template operator()<Learner<D, Space, M>>();  // "cosil"
+}
+
+inline constexpr std::array<std::string_view, 3> memory_names{"lstm", "gru", "none"};
+
+/// Calls `f.template operator()<Memory>()` for "lstm" (LSTM(128), the default [D9]), "gru" (GRU(128)) or "none"
+/// (the Markovian methods, §2.12).
+template <class F>
+decltype(auto) with_memory(std::string_view name, F&& f) {
+  if (name == "lstm") return f.template operator()<memory::Lstm<128>>();
+  if (name == "gru") return f.template operator()<memory::Gru<128>>();
+  if (name == "none") return f.template operator()<memory::None>();
+  throw Error("--memory = '" + std::string(name) + "': unknown memory (available: lstm|gru|none)");
+}
+
+}  // namespace cosil
