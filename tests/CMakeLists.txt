@@ -70,3 +70,10 @@ if(COSIL_HAVE_MUJOCO)
   cosil_add_test(test_mujoco adapters/test_bumps.cpp)
   target_link_libraries(test_mujoco PRIVATE cosil::mujoco)
 endif()
+
+# The cosil program end to end (every method trains one iteration and evaluates; bad names are refused).
+if(TARGET cosil_cli)
+  add_test(NAME program:every_method_trains_and_evaluates
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_program.sh $<TARGET_FILE:cosil_cli>)
+  set_tests_properties(program:every_method_trains_and_evaluates PROPERTIES LABELS fast)
+endif()

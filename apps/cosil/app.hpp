@@ -29,7 +29,6 @@ struct DomainInfo {
   double target_divergence = 1.0;  ///< COSIL D̄
   double sac_target_ratio = 0.7;   ///< discrete SAC: H̄ = ratio·ln|A| (continuous: −|A|)
   int observation_embedding = 32;
-  bool discrete = false;           ///< the action space (for `cosil methods` and early refusals)
 };
 
 /// Everything `cosil train` was asked for, resolved against the domain's defaults.
@@ -145,7 +144,6 @@ struct DomainEntry {
 
 template <class Env, class ExpertT>
 DomainEntry make_entry(DomainInfo info) {
-  info.discrete = Env::ActionSpace::is_discrete;
   return {std::move(info), &Domain<Env, ExpertT>::train, &Domain<Env, ExpertT>::eval};
 }
 

@@ -130,7 +130,6 @@ int train(int argc, char** argv) {
   if (!a.has("domain")) throw Error("--domain is required (available: " + domain_names() + ")");
   const DomainEntry& d = find_domain(a.str("domain"));
   // the domain's defaults first, then every flag given
-  o.domain = d.info.name;
   auto& l = o.learner;
   l.gamma = d.info.gamma;
   l.actor_lr = l.critic_lr = d.info.lr;
@@ -164,7 +163,7 @@ int train(int argc, char** argv) {
   visit_fields(o.train, set);
   o.domain = d.info.name;
   find_method(o.method);
-  with_memory(o.memory, []<class M>() { return 0; });  // names an unknown memory
+  require_memory(o.memory);
   if (o.threads < 1 || o.threads > 256) throw Error("--threads = " + std::to_string(o.threads) + ": must be in [1, 256]");
   t.out = a.str("out", "runs/" + o.domain + "-" + o.method + "-" + std::to_string(t.seed));
   l.validate();

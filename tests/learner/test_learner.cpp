@@ -4,30 +4,13 @@
 #include "cosil/learner/learner.hpp"
 #include "cosil/train/trainer.hpp"
 #include "core/toy_envs.hpp"
+#include "learner/micro.hpp"
 
 using namespace cosil;
 
 namespace {
-LearnerConfig small_config() {
-  LearnerConfig c;
-  c.gamma = 0.9;
-  c.actor_lr = c.critic_lr = 1e-3;
-  c.alpha_lr = 1e-3;
-  c.mlp_hidden = 32;
-  c.observation_embedding = 16;
-  return c;
-}
-TrainConfig micro_train(int iterations, std::uint64_t seed) {
-  TrainConfig t;
-  t.warmup_episodes = 20;
-  t.iterations = iterations;
-  t.batch_episodes = 16;
-  t.eval_interval = 50;
-  t.eval_episodes = 50;
-  t.seed = seed;
-  t.progress_line = false;
-  return t;
-}
+using test::micro_train;
+using test::small_config;
 }  // namespace
 
 TEST_CASE("COSIL (discrete, cross-entropy) learns the two-step cue task from its state expert", "[learner][micro]") {

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include "core/toy_envs.hpp"
+#include "learner/micro.hpp"
 #include "cosil/learner/dagger.hpp"
 #include "cosil/learner/learner.hpp"
 #include "cosil/learner/td3.hpp"
@@ -11,26 +12,9 @@
 using namespace cosil;
 
 namespace {
-LearnerConfig small_config() {
-  LearnerConfig c;
-  c.gamma = 0.9;
-  c.actor_lr = c.critic_lr = 1e-3;
-  c.alpha_lr = 1e-3;
-  c.mlp_hidden = 32;
-  c.observation_embedding = 16;
-  return c;
-}
-TrainConfig micro_train(int iterations, std::uint64_t seed) {
-  TrainConfig t;
-  t.warmup_episodes = 20;
-  t.iterations = iterations;
-  t.batch_episodes = 16;
-  t.eval_interval = 1000000;  // only the final evaluation
-  t.eval_episodes = 200;
-  t.seed = seed;
-  t.progress_line = false;
-  return t;
-}
+using test::small_config;
+/// Only the final evaluation, over 200 episodes.
+TrainConfig micro_train(int iterations, std::uint64_t seed) { return test::micro_train(iterations, seed, 1000000, 200); }
 
 /// The best final success over at most `tries` seeds (bounded retries), stopping at the first ≥ `enough`.
 template <class F>

@@ -50,11 +50,6 @@ class Statistics {
   }
   int size() const { return size_; }
   const Statistic& operator[](int i) const { return items_[static_cast<std::size_t>(i)]; }
-  bool has(std::string_view name) const {
-    for (int i = 0; i < size_; ++i)
-      if (name == items_[static_cast<std::size_t>(i)].name) return true;
-    return false;
-  }
   /// The value named `name`; an error naming it when the update did not report it.
   double operator[](std::string_view name) const {
     for (int i = 0; i < size_; ++i)

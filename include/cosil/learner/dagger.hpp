@@ -61,7 +61,7 @@ class Dagger {
   static constexpr std::array<const char*, 1> statistic_names{"bc_loss"};
 
   Dagger(const ObservationShape& shape, const LearnerConfig& config, std::uint64_t seed)
-      : config_((config.validate(), with_memory(config))), shape_(shape) {
+      : config_(validated_for<MemoryT>(config)), shape_(shape) {
     require(shape.size >= 1, "observation size", shape.size, "must be >= 1");
     Rng init(seed ^ 0x5eedULL);
     actor_ = Actor<S, Rnn>(shape, action_dim, discrete ? action_dim : 2 * action_dim, config_, init);
@@ -86,9 +86,7 @@ class Dagger {
 
   Statistics update(const EpisodeBatch<S>& b) {
     const int n1 = b.observation_slots, n0 = b.transitions;
-    require(n0 >= 1, "batch transitions", n0, "must be >= 1");
-    require(b.observations.rows() == shape_.size, "batch observation size", b.observations.rows(),
-            "does not match the agent's observation size");
+    require_batch_fits(b, shape_);
     const int cap = std::max(reserved_, n1);
     const auto obs = b.observations.leftCols(n1);
     const auto prev = b.previous_actions.leftCols(n1);
@@ -153,10 +151,6 @@ class Dagger {
   void load_checkpoint(const std::filesystem::path& path) { nn::load_parameters(path, actor_params_); }
 
  private:
-  static LearnerConfig with_memory(LearnerConfig c) {
-    c.memory_hidden = MemoryT::hidden;
-    return c;
-  }
 
   LearnerConfig config_;
   ObservationShape shape_;

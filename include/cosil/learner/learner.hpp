@@ -81,7 +81,7 @@ class Learner {
   using ActingState = cosil::ActingState<S>;
 
   Learner(const ObservationShape& shape, const LearnerConfig& config, std::uint64_t seed)
-      : config_((config.validate(), with_memory(config))), shape_(shape), rng_(seed) {
+      : config_(validated_for<MemoryT>(config)), shape_(shape), rng_(seed) {
     require(shape.size >= 1, "observation size", shape.size, "must be >= 1");
     Rng init(seed ^ 0x5eedULL);
     actor_ = Actor<S, Rnn>(shape, action_dim, discrete ? action_dim : 2 * action_dim, config_, init);
@@ -152,9 +152,7 @@ class Learner {
   /// reparameterisation noise ε of the actor pass instead of drawing it (reference checks).
   Statistics update(const EpisodeBatch<S>& b, const nn::Matrix<S>* noise = nullptr) {
     const int n1 = b.observation_slots, n0 = b.transitions, B = b.episodes();
-    require(n0 >= 1, "batch transitions", n0, "must be >= 1");
-    require(b.observations.rows() == shape_.size, "batch observation size", b.observations.rows(),
-            "does not match the learner's observation size");
+    require_batch_fits(b, shape_);
     const int cap = std::max(reserved_, n1);
     const auto obs = b.observations.leftCols(n1);
     const auto prev = b.previous_actions.leftCols(n1);
@@ -225,9 +223,7 @@ class Learner {
     actor_adam_.step();
 
     // 5. Polyak averaging of the target critic
-    const S tau = static_cast<S>(config_.tau);
-    for (std::size_t p = 0; p < critic_params_.size(); ++p)
-      target_params_[p].parameter->value = (S(1) - tau) * target_params_[p].parameter->value + tau * critic_params_[p].parameter->value;
+    nn::polyak_average(target_params_, critic_params_, static_cast<S>(config_.tau));
 
     // 6. α step on the detached statistic ⟨R_t⟩ of step 1
     double stat = 0;
@@ -271,10 +267,6 @@ class Learner {
   }
 
  private:
-  static LearnerConfig with_memory(LearnerConfig c) {
-    c.memory_hidden = MemoryT::hidden;
-    return c;
-  }
   double initial_alpha() const {
     switch (config_.alpha_mode) {
       case AlphaMode::fixed: return config_.alpha_fixed;

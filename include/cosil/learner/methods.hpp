@@ -75,14 +75,24 @@ decltype(auto) with_method(std::string_view name, F&& f) {
 
 inline constexpr std::array<std::string_view, 3> memory_names{"lstm", "gru", "none"};
 
+/// Refuses a memory name that with_memory does not know, listing the known ones.
+inline void require_memory(std::string_view name) {
+  std::string known;
+  for (const auto m : memory_names) {
+    if (m == name) return;
+    known += (known.empty() ? "" : "|") + std::string(m);
+  }
+  throw Error("--memory = '" + std::string(name) + "': unknown memory (available: " + known + ")");
+}
+
 /// Calls `f.template operator()<Memory>()` for "lstm" (LSTM(128), the default [D9]), "gru" (GRU(128)) or "none"
 /// (the Markovian methods, §2.12).
 template <class F>
 decltype(auto) with_memory(std::string_view name, F&& f) {
+  require_memory(name);
   if (name == "lstm") return f.template operator()<memory::Lstm<128>>();
   if (name == "gru") return f.template operator()<memory::Gru<128>>();
-  if (name == "none") return f.template operator()<memory::None>();
-  throw Error("--memory = '" + std::string(name) + "': unknown memory (available: lstm|gru|none)");
+  return f.template operator()<memory::None>();
 }
 
 }  // namespace cosil

@@ -18,6 +18,7 @@
 #include "cosil/nn/encoder.hpp"
 #include "cosil/nn/init.hpp"
 #include "cosil/nn/mlp.hpp"
+#include "cosil/replay/batch.hpp"
 
 namespace cosil {
 
@@ -36,6 +37,23 @@ struct ObservationShape {
     return s;
   }
 };
+
+/// `config` validated (a bad value names itself), with the memory width of M: the memory type decides it.
+template <memory::Memory M>
+LearnerConfig validated_for(const LearnerConfig& config) {
+  config.validate();
+  LearnerConfig c = config;
+  c.memory_hidden = M::hidden;
+  return c;
+}
+
+/// Refuses a batch that networks for `shape` cannot take: no transition, or observations of another size.
+template <class S>
+void require_batch_fits(const EpisodeBatch<S>& b, const ObservationShape& shape) {
+  require(b.transitions >= 1, "batch transitions", b.transitions, "must be >= 1");
+  require(b.observations.rows() == shape.size, "batch observation size", b.observations.rows(),
+          "does not match the agent's observation size");
+}
 
 template <class S>
 struct EncoderWorkspace {

@@ -90,8 +90,7 @@ class Policy {
     Rng unused(0);
     p.actor_ = Actor<S, Rnn>(shape, action_dim, static_cast<int>(out->rows), cfg, unused);
     const auto list = nn::parameters_of<S>(p.actor_, "actor");
-    nn::decode_parameters(bytes, list, what);  // every name and shape checked, names the first mismatch
-    p.config_ = cfg;
+    nn::decode_parameters(bytes, info, list, what);  // every name and shape checked, names the first mismatch
     p.reset();
     return p;
   }
@@ -135,7 +134,6 @@ class Policy {
   }
 
   ObservationShape shape_;
-  LearnerConfig config_;
   PolicyHead head_ = PolicyHead::categorical;
   Actor<S, Rnn> actor_;
   State state_;

@@ -57,7 +57,7 @@ class Td3 {
   static constexpr std::array<const char*, 3> statistic_names{"critic_loss", "actor_loss", "q"};
 
   Td3(const ObservationShape& shape, const LearnerConfig& config, std::uint64_t seed)
-      : config_((config.validate(), with_memory(config))), shape_(shape), rng_(seed) {
+      : config_(validated_for<MemoryT>(config)), shape_(shape), rng_(seed) {
     require(shape.size >= 1, "observation size", shape.size, "must be >= 1");
     Rng init(seed ^ 0x5eedULL);
     actor_ = Actor<S, Rnn>(shape, action_dim, action_dim, config_, init);
@@ -95,9 +95,7 @@ class Td3 {
   /// ε = σ_target·z instead of drawing them (reference checks).
   Statistics update(const EpisodeBatch<S>& b, const nn::Matrix<S>* noise = nullptr) {
     const int n1 = b.observation_slots, n0 = b.transitions, B = b.episodes();
-    require(n0 >= 1, "batch transitions", n0, "must be >= 1");
-    require(b.observations.rows() == shape_.size, "batch observation size", b.observations.rows(),
-            "does not match the agent's observation size");
+    require_batch_fits(b, shape_);
     if (noise != nullptr)
       require(noise->rows() == action_dim && noise->cols() >= n1, "update noise columns", noise->cols(),
               "must cover every observation slot of the batch");
@@ -156,8 +154,8 @@ class Td3 {
     ++updates_;
     if (updates_ % config_.policy_delay == 0) {
       actor_loss_ = actor_step(b, n1, n0, cap, inv_n);
-      polyak(critic_target_params_, critic_params_);
-      polyak(actor_target_params_, actor_params_);
+      nn::polyak_average(critic_target_params_, critic_params_, static_cast<S>(config_.tau));
+      nn::polyak_average(actor_target_params_, actor_params_, static_cast<S>(config_.tau));
     }
     Statistics stats;
     stats.add("critic_loss", critic_loss / n0);
@@ -186,19 +184,10 @@ class Td3 {
   void load_checkpoint(const std::filesystem::path& path) { nn::load_parameters(path, all_parameters()); }
 
  private:
-  static LearnerConfig with_memory(LearnerConfig c) {
-    c.memory_hidden = MemoryT::hidden;
-    return c;
-  }
   nn::ParameterList<S> all_parameters() const {
     nn::ParameterList<S> all = actor_params_;
     for (const auto* list : {&critic_params_, &actor_target_params_, &critic_target_params_}) all.insert(all.end(), list->begin(), list->end());
     return all;
-  }
-  void polyak(const nn::ParameterList<S>& target, const nn::ParameterList<S>& online) const {
-    const S tau = static_cast<S>(config_.tau);
-    for (std::size_t p = 0; p < online.size(); ++p)
-      target[p].parameter->value = (S(1) - tau) * target[p].parameter->value + tau * online[p].parameter->value;
   }
 
   /// L_π = ⟨−min_i Q_i(h_t, π(h_t))⟩ (min of both heads [D6]); one Adam step on the actor. Returns L_π.

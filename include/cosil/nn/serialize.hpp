@@ -11,9 +11,9 @@
 //                   rows·cols scalars in row-major order (PyTorch's order for a rows × cols tensor)
 //   end−4   4     CRC-32 (IEEE) of every byte before it
 //
-// Loading checks, in order, and names what is wrong: the magic, the version, the scalar type, the tensor
-// count, each tensor's name and shape, truncation, and the checksum. Files are written atomically (a
-// temporary file in the same folder, then rename), so a crash never leaves a half-written file.
+// Loading checks, in order, and names what is wrong: the magic, the version, truncation, trailing bytes and the
+// checksum (inspect_parameters), then the scalar type, the tensor count and each tensor's name and shape. Files
+// are written atomically (cosil/core/io.hpp), so a crash never leaves a half-written file.
 //
 // `save_npz` writes the same tensors as a NumPy .npz archive (one .npy per tensor, named by the tensor's
 // name), readable with numpy.load for inspection or for loading into PyTorch.
@@ -69,62 +69,11 @@ void save_parameters(const std::filesystem::path& path, const ParameterList<S>& 
   io::write_atomically(path, encode_parameters(list));
 }
 
-/// Loads into `list`, whose names and shapes must match the file's exactly. Nothing is changed unless the
-/// whole file is valid.
-template <class S>
-void decode_parameters(const std::vector<unsigned char>& bytes, const ParameterList<S>& list, const std::string& what) {
-  io::Reader r{bytes, 0, what};
-  char magic[8];
-  r.get(magic, 8);
-  if (std::memcmp(magic, parameter_file_magic, 8) != 0) throw IoError(what + ": not a cosil parameter file (bad magic)");
-  const auto version = r.get_le<std::uint32_t>();
-  if (version != parameter_file_version)
-    throw IoError(what + ": format version " + std::to_string(version) + ", this build reads version " + std::to_string(parameter_file_version));
-  const auto scalar = r.get_le<std::uint32_t>();
-  if (scalar != sizeof(S))
-    throw IoError(what + ": holds " + (scalar == 4 ? std::string("float32") : scalar == 8 ? std::string("float64") : "scalar size " + std::to_string(scalar)) +
-                  " values, the network is " + (sizeof(S) == 4 ? "float32" : "float64"));
-  const auto count = r.get_le<std::uint32_t>();
-  if (count != list.size())
-    throw IoError(what + ": holds " + std::to_string(count) + " tensors, the network has " + std::to_string(list.size()));
-  std::vector<Matrix<S>> values(list.size());
-  for (std::size_t k = 0; k < list.size(); ++k) {
-    const auto len = r.get_le<std::uint32_t>();
-    if (len > 4096) throw IoError(what + ": tensor " + std::to_string(k) + " has a name of " + std::to_string(len) + " bytes (corrupt)");
-    std::string name(len, '\0');
-    r.get(name.data(), len);
-    const auto rows = r.get_le<std::uint32_t>();
-    const auto cols = r.get_le<std::uint32_t>();
-    const auto& expected = list[k];
-    if (name != expected.name)
-      throw IoError(what + ": tensor " + std::to_string(k) + " is '" + name + "', the network expects '" + expected.name + "'");
-    const auto& v = expected.parameter->value;
-    if (rows != v.rows() || cols != v.cols())
-      throw IoError(what + ": tensor '" + name + "' is " + std::to_string(rows) + "x" + std::to_string(cols) +
-                    ", the network's is " + std::to_string(v.rows()) + "x" + std::to_string(v.cols()));
-    values[k].resize(rows, cols);
-    for (Index i = 0; i < v.rows(); ++i)
-      for (Index j = 0; j < v.cols(); ++j) r.get(&values[k](i, j), sizeof(S));
-  }
-  r.need(4);
-  const std::size_t body = r.pos;
-  const auto stored = r.get_le<std::uint32_t>();
-  if (r.pos != bytes.size())
-    throw IoError(what + ": " + std::to_string(bytes.size() - r.pos) + " unexpected bytes after the checksum");
-  const auto actual = io::crc32(bytes.data(), body);
-  if (stored != actual) throw IoError(what + ": checksum mismatch (file corrupt)");
-  for (std::size_t k = 0; k < list.size(); ++k) list[k].parameter->value = values[k];
-}
-
-template <class S>
-void load_parameters(const std::filesystem::path& path, const ParameterList<S>& list) {
-  decode_parameters(io::read_all(path), list, path.string());
-}
-
 /// One tensor of a parameter file, as listed by `inspect_parameters`.
 struct TensorInfo {
   std::string name;
   Index rows = 0, cols = 0;
+  std::size_t offset = 0;  ///< byte offset of its values in the file
 };
 
 /// What a parameter file holds: its scalar size (4 or 8) and its tensors' names and shapes, in order.
@@ -139,8 +88,9 @@ struct ParameterFileInfo {
   }
 };
 
-/// Lists a parameter file's tensors without loading them (magic, version, truncation and checksum checked, as
-/// by decode_parameters), so that a reader can build the network the file was saved from.
+/// Lists a parameter file's tensors without loading them, after checking the magic, the version, the scalar
+/// size, truncation, trailing bytes and the checksum: decode_parameters loads through it, and a reader (cosil::Policy)
+/// can build the network the file was saved from.
 inline ParameterFileInfo inspect_parameters(const std::vector<unsigned char>& bytes, const std::string& what) {
   io::Reader r{bytes, 0, what};
   char magic[8];
@@ -154,7 +104,9 @@ inline ParameterFileInfo inspect_parameters(const std::vector<unsigned char>& by
   if (info.scalar_size != 4 && info.scalar_size != 8)
     throw IoError(what + ": scalar size " + std::to_string(info.scalar_size) + " (corrupt; 4 or 8 expected)");
   const auto count = r.get_le<std::uint32_t>();
-  if (count > (bytes.size() - r.pos) / 12) throw IoError(what + ": " + std::to_string(count) + " tensors cannot fit in the file (corrupt)");
+  if (count > (bytes.size() - r.pos) / 12)  // each tensor needs at least its name length and shape: 12 bytes
+    throw IoError(what + ": truncated or corrupt (" + std::to_string(count) + " tensors cannot fit in " + std::to_string(bytes.size()) +
+                  " bytes)");
   for (std::uint32_t k = 0; k < count; ++k) {
     const auto len = r.get_le<std::uint32_t>();
     if (len > 4096) throw IoError(what + ": tensor " + std::to_string(k) + " has a name of " + std::to_string(len) + " bytes (corrupt)");
@@ -165,6 +117,7 @@ inline ParameterFileInfo inspect_parameters(const std::vector<unsigned char>& by
     const std::uint64_t values = static_cast<std::uint64_t>(rows) * cols * info.scalar_size;
     if (values > bytes.size() - r.pos)
       throw IoError(what + ": truncated (tensor '" + t.name + "' needs " + std::to_string(values) + " more bytes)");
+    t.offset = r.pos;
     r.pos += static_cast<std::size_t>(values);
     t.rows = static_cast<Index>(rows);
     t.cols = static_cast<Index>(cols);
@@ -176,6 +129,45 @@ inline ParameterFileInfo inspect_parameters(const std::vector<unsigned char>& by
   if (r.pos != bytes.size()) throw IoError(what + ": " + std::to_string(bytes.size() - r.pos) + " unexpected bytes after the checksum");
   if (stored != io::crc32(bytes.data(), body)) throw IoError(what + ": checksum mismatch (file corrupt)");
   return info;
+}
+
+/// Loads into `list`, whose names and shapes must match the file's exactly. Nothing is changed unless the
+/// whole file is valid.
+/// `info` is inspect_parameters(bytes, what), for a reader that has inspected the file already.
+template <class S>
+void decode_parameters(const std::vector<unsigned char>& bytes, const ParameterFileInfo& info, const ParameterList<S>& list,
+                       const std::string& what) {
+  if (info.scalar_size != sizeof(S))
+    throw IoError(what + ": holds " + (info.scalar_size == 4 ? "float32" : "float64") + " values, the network is " +
+                  (sizeof(S) == 4 ? "float32" : "float64"));
+  if (info.tensors.size() != list.size())
+    throw IoError(what + ": holds " + std::to_string(info.tensors.size()) + " tensors, the network has " + std::to_string(list.size()));
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const auto& t = info.tensors[k];
+    const auto& expected = list[k];
+    if (t.name != expected.name)
+      throw IoError(what + ": tensor " + std::to_string(k) + " is '" + t.name + "', the network expects '" + expected.name + "'");
+    const auto& v = expected.parameter->value;
+    if (t.rows != v.rows() || t.cols != v.cols())
+      throw IoError(what + ": tensor '" + t.name + "' is " + std::to_string(t.rows) + "x" + std::to_string(t.cols) +
+                    ", the network's is " + std::to_string(v.rows()) + "x" + std::to_string(v.cols()));
+  }
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    auto& v = list[k].parameter->value;
+    const unsigned char* src = bytes.data() + info.tensors[k].offset;
+    for (Index i = 0; i < v.rows(); ++i)  // row-major in the file, column-major in memory
+      for (Index j = 0; j < v.cols(); ++j, src += sizeof(S)) std::memcpy(&v(i, j), src, sizeof(S));
+  }
+}
+
+template <class S>
+void decode_parameters(const std::vector<unsigned char>& bytes, const ParameterList<S>& list, const std::string& what) {
+  decode_parameters(bytes, inspect_parameters(bytes, what), list, what);
+}
+
+template <class S>
+void load_parameters(const std::filesystem::path& path, const ParameterList<S>& list) {
+  decode_parameters(io::read_all(path), list, path.string());
 }
 
 /// NumPy .npz (an uncompressed zip of .npy files), one array per tensor, float32 or float64, C order.

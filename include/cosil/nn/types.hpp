@@ -65,6 +65,13 @@ void zero_grad(const ParameterList<S>& list) {
   for (auto& ref : list) ref.parameter->grad.setZero();
 }
 
+/// Polyak averaging of a target network, φ̄ ← (1 − τ)φ̄ + τφ (docs/algorithms.md §1.5); the lists pair up.
+template <class S>
+void polyak_average(const ParameterList<S>& target, const ParameterList<S>& online, S tau) {
+  for (std::size_t p = 0; p < online.size(); ++p)
+    target[p].parameter->value = (S(1) - tau) * target[p].parameter->value + tau * online[p].parameter->value;
+}
+
 template <class S>
 Index parameter_count(const ParameterList<S>& list) {
   Index n = 0;

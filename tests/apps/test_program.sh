@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# The cosil program end to end: every method (and the Markovian memory) trains one iteration on car-flag, writes
+# its run files and evaluates through cosil::Policy; bad method and memory names and a corrupted run.cfg are
+# refused naming the bad thing.   tests/apps/test_program.sh PATH_TO_COSIL
+set -euo pipefail
+cosil=$1
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+passed=0
+fail() { echo "FAIL: $*" >&2; exit 1; }
+tiny=(--domain car-flag --warmup-episodes 1 --iterations 1 --updates-per-step 0.02 --eval-episodes 2 --batch 4)
+for run in "cosil lstm" "sac lstm" "td3 lstm" "dagger gru" "sac none" "td3 none"; do
+  set -- $run
+  out="$dir/$1-$2"
+  "$cosil" train "${tiny[@]}" --method "$1" --memory "$2" --out "$out" >/dev/null
+  for f in progress.csv summary.json run.cfg policy.cosil checkpoint.cosil; do
+    [ -s "$out/$f" ] || fail "$1/$2 did not write $f"
+  done
+  "$cosil" eval --run "$out" --episodes 2 | grep -q "\"method\": \"$1\"" || fail "cosil eval of $1/$2"
+  echo "ok: $1 with memory $2 trains and evaluates"
+  passed=$((passed + 1))
+done
+expect_refusal() {  # expect_refusal TEXT command...
+  local text=$1
+  shift
+  if msg=$("$@" 2>&1); then fail "accepted: $*"; fi
+  echo "$msg" | grep -qF -- "$text" || fail "refusal of '$*' does not name '$text': $msg"
+  echo "ok: refused ($text)"
+  passed=$((passed + 1))
+}
+expect_refusal "--method = 'sacc'" "$cosil" train "${tiny[@]}" --method sacc --out "$dir/x"
+expect_refusal "--memory = 'lstn'" "$cosil" train "${tiny[@]}" --memory lstn --out "$dir/x"
+expect_refusal "supports continuous actions only" "$cosil" train --domain minigrid-memory --method td3 --out "$dir/x"
+cp -r "$dir/cosil-lstm" "$dir/bad"
+echo "colour=blue" >> "$dir/bad/run.cfg"
+expect_refusal "unknown key 'colour'" "$cosil" eval --run "$dir/bad"
+sed -i '/^colour=/d; s/^gamma=.*/gamma=ninety/' "$dir/bad/run.cfg"
+expect_refusal "key 'gamma' has a malformed value 'ninety'" "$cosil" eval --run "$dir/bad"
+sed -i '/^gamma=/d' "$dir/bad/run.cfg"
+expect_refusal "missing key 'gamma'" "$cosil" eval --run "$dir/bad"
+echo "program checks: $passed passed, 0 failed"
