@@ -1,13 +1,14 @@
-// cosil-bench update: one full update of the spec's architecture (algorithms.md §1.5, §3.1–§3.4), the same
-// computation as ../shared/bench/torch_cosil_update.py with the same flags. The FLOPs are counted as the
-// products run (COSIL_COUNT_FLOPS), i.e. those cosil actually performs: no padded slots.
+// cosil-bench update: one full update of the spec's architecture (docs/algorithms.md §1.5, §3.1–§3.4) for any
+// method of the method table: cosil and sac are the computation of ../shared/bench/torch_cosil_update.py, td3
+// and dagger that of bench/torch_method_update.py, with the same flags. The FLOPs are counted as the products run
+// (COSIL_COUNT_FLOPS), i.e. those cosil actually performs: no padded slots.
 #include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
 #include "bench_common.hpp"
-#include "cosil/learner/learner.hpp"
+#include "cosil/learner/methods.hpp"
 #include "cosil/replay/episode_replay.hpp"
 
 namespace cosil::bench {
@@ -19,8 +20,10 @@ struct Case {
   double gamma, lr, alpha_lr, d_bar;
 };
 
-template <class Divergence, class Space, class Obs, class Memory>
+template <class Agent, class Obs>
 int run_case(const Options& opt, const std::string& name, const Case& c) {
+  using Space = typename Agent::Space;
+  using Memory = typename Agent::Memory;
   const int threads = opt.integer("threads", 1, 256), warmup = opt.integer("warmup", 0, 1000), iters = opt.integer("iters", 1, 100000);
   const int B = opt.integer("batch", 1, 4096);
   const int T = opt.str("T") == "case" ? c.T : opt.integer("T", 1, 100000);
@@ -31,7 +34,6 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   cfg.actor_lr = cfg.critic_lr = c.lr;
   cfg.alpha_lr = c.alpha_lr;
   cfg.target_divergence = c.d_bar;
-  using Agent = Learner<Divergence, Space, Memory>;
   const auto seed = static_cast<std::uint64_t>(opt.integer("seed", 0, 1 << 30));
   Agent agent = Agent::template for_observations<Obs>(cfg, seed);
   agent.reserve(B * (T + 1));
@@ -79,7 +81,7 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   const double flops = 2.0 * static_cast<double>(nn::madd_counter().load()) / iters;
   const double med = median(times);
   JsonLine j;
-  j.field("bench", "update").field("case", name).field("method", Divergence::uses_expert ? "cosil" : "sac")
+  j.field("bench", "update").field("case", name).field("method", opt.str("method"))
       .field("memory", Memory::name).field("threads", threads).field("T", T).field("B", B).field("lengths", lengths)
       .field("mean_valid_length", valid / iters).field("warmup", warmup).field("iters", iters)
       .field("ms_per_update", 1e3 * med).field("ms_min", 1e3 * *std::min_element(times.begin(), times.end()))
@@ -90,27 +92,21 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   return 0;
 }
 
+/// The case's spaces and defaults, then the method table (cosil/learner/methods.hpp) for the agent type.
 template <class Memory>
 int dispatch(const Options& opt) {
   const std::string name = opt.choice("case", {"car-flag", "bumps-1d", "lunarlander-p", "minigrid-memory"});
-  const bool cosil = opt.choice("method", {"cosil", "sac"}) == "cosil";
+  const std::string method = opt.str("method");
   using V3 = ObservationSpace<float, 3>;
   using V5 = ObservationSpace<float, 5>;
   using Grid = ObservationSpace<std::uint8_t, 7, 7, 3>;
-  if (name == "car-flag") {
-    const Case c{160, 0.9, 1e-3, 1e-3, 1.0};
-    return cosil ? run_case<SquaredDistance, Box<1>, V3, Memory>(opt, name, c) : run_case<Entropy, Box<1>, V3, Memory>(opt, name, c);
-  }
-  if (name == "bumps-1d") {
-    const Case c{100, 0.9, 3e-4, 1e-3, 1.0};
-    return cosil ? run_case<CrossEntropy, Discrete<4>, V3, Memory>(opt, name, c) : run_case<Entropy, Discrete<4>, V3, Memory>(opt, name, c);
-  }
-  if (name == "lunarlander-p") {
-    const Case c{160, 0.99, 3e-4, 3e-4, 0.1};
-    return cosil ? run_case<SquaredDistance, Box<2>, V5, Memory>(opt, name, c) : run_case<Entropy, Box<2>, V5, Memory>(opt, name, c);
-  }
-  const Case c{100, 0.99, 3e-4, 3e-4, 1.0};
-  return cosil ? run_case<CrossEntropy, Discrete<3>, Grid, Memory>(opt, name, c) : run_case<Entropy, Discrete<3>, Grid, Memory>(opt, name, c);
+  auto run = [&]<class Space, class Obs>(const Case& c) {
+    return with_method<Space, Memory>(method, [&]<class Agent>() { return run_case<Agent, Obs>(opt, name, c); });
+  };
+  if (name == "car-flag") return run.template operator()<Box<1>, V3>(Case{160, 0.9, 1e-3, 1e-3, 1.0});
+  if (name == "bumps-1d") return run.template operator()<Discrete<4>, V3>(Case{100, 0.9, 3e-4, 1e-3, 1.0});
+  if (name == "lunarlander-p") return run.template operator()<Box<2>, V5>(Case{160, 0.99, 3e-4, 3e-4, 0.1});
+  return run.template operator()<Discrete<3>, Grid>(Case{100, 0.99, 3e-4, 3e-4, 1.0});
 }
 
 }  // namespace
@@ -120,7 +116,9 @@ int update_main(int argc, char** argv) {
                     {{"case", "car-flag"}, {"method", "cosil"}, {"memory", "lstm"}, {"lengths", "full"}, {"threads", "1"},
                      {"batch", "32"}, {"T", "case"}, {"warmup", "3"}, {"iters", "20"}, {"seed", "0"}});
   if (opt.help()) {
-    std::printf("cosil-bench update: one full COSIL / recurrent-SAC update (vs torch_cosil_update.py)\n%s", opt.usage().c_str());
+    std::printf("cosil-bench update: one full update of a method of the method table (--method %s; cosil and sac vs\n"
+                "torch_cosil_update.py, td3 and dagger vs bench/torch_method_update.py)\n%s",
+                method_names().c_str(), opt.usage().c_str());
     return 0;
   }
   return opt.choice("memory", {"lstm", "gru"}) == "lstm" ? dispatch<memory::Lstm<128>>(opt) : dispatch<memory::Gru<128>>(opt);

@@ -13,14 +13,12 @@ using SacD = cosil::Learner<cosil::Entropy, cosil::Discrete<3>, cosil::memory::L
 
 template <class Agent>
 void run(const char* name, double target_divergence, long steps) {
-  cosil::LearnerConfig config;
-  config.gamma = 0.99;
-  config.actor_lr = config.critic_lr = config.alpha_lr = 3e-4;
+  cosil::LearnerConfig config;  // the (provisional) Minigrid values, declared next to the environment
+  cosil::TrainConfig train;
+  cosil::envs::MinigridCrossing::paper_defaults.apply(config, train);
   config.target_divergence = target_divergence;
   Agent agent = Agent::template for_observations<cosil::envs::MinigridCrossing::ObservationSpace>(config, 0);
-  cosil::TrainConfig train;
   train.env_steps = steps;
-  train.eval_episodes = 10;
   cosil::envs::MinigridCrossing env, eval_env;
   cosil::Trainer trainer(agent, env, eval_env, cosil::envs::MinigridCrossingExpert{}, train);
   const auto r = trainer.run();

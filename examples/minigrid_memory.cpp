@@ -11,14 +11,11 @@
 using Agent = cosil::Learner<cosil::CrossEntropy, cosil::Discrete<3>, cosil::memory::Gru<128>>;
 
 int main(int argc, char** argv) {
-  cosil::LearnerConfig config;  // provisional Minigrid values (algorithms.md §4.2, §5 item 5)
-  config.gamma = 0.99;
-  config.actor_lr = config.critic_lr = config.alpha_lr = 3e-4;
-  config.target_divergence = 1.0;  // nats
-  Agent agent = Agent::for_observations<cosil::envs::MinigridMemory::ObservationSpace>(config, 0);
+  cosil::LearnerConfig config;  // the (provisional) Minigrid values, declared next to the environment
   cosil::TrainConfig train;
+  cosil::envs::MinigridMemory::paper_defaults.apply(config, train);
+  Agent agent = Agent::for_observations<cosil::envs::MinigridMemory::ObservationSpace>(config, 0);
   train.env_steps = argc > 1 ? std::atol(argv[1]) : 3000;
-  train.eval_episodes = 10;
   cosil::envs::MinigridMemory env, eval_env;
   cosil::Trainer trainer(agent, env, eval_env, cosil::envs::MinigridMemoryExpert{}, train);
   const auto r = trainer.run();

@@ -10,25 +10,17 @@
 #include "cosil/cosil.hpp"
 #include "cosil/learner/methods.hpp"
 #include "cosil/learner/policy.hpp"
+#include "cosil/train/defaults.hpp"
 #include "cosil/train/run_record.hpp"
 #include "cosil/train/trainer.hpp"
 
 namespace cosil::app {
 
-/// A domain's defaults (docs/algorithms.md §4.2, §4.3).
+/// A domain of the program: its name, what it is, and the paper defaults its environment declares.
 struct DomainInfo {
   std::string name;
   std::string description;
-  int iterations = 1000;
-  double updates_per_step = 1.0;
-  double gamma = 0.9;
-  double lr = 3e-4;
-  double alpha_lr = 3e-4;
-  int eval_interval = 5;
-  int eval_episodes = 20;
-  double target_divergence = 1.0;  ///< COSIL D̄
-  double sac_target_ratio = 0.7;   ///< discrete SAC: H̄ = ratio·ln|A| (continuous: −|A|)
-  int observation_embedding = 32;
+  PaperDefaults defaults;
 };
 
 /// Everything `cosil train` was asked for, resolved against the domain's defaults.
@@ -143,8 +135,8 @@ struct DomainEntry {
 };
 
 template <class Env, class ExpertT>
-DomainEntry make_entry(DomainInfo info) {
-  return {std::move(info), &Domain<Env, ExpertT>::train, &Domain<Env, ExpertT>::eval};
+DomainEntry make_entry(std::string name, std::string description) {
+  return {{std::move(name), std::move(description), Env::paper_defaults}, &Domain<Env, ExpertT>::train, &Domain<Env, ExpertT>::eval};
 }
 
 }  // namespace cosil::app

@@ -131,17 +131,8 @@ int train(int argc, char** argv) {
   const DomainEntry& d = find_domain(a.str("domain"));
   // the domain's defaults first, then every flag given
   auto& l = o.learner;
-  l.gamma = d.info.gamma;
-  l.actor_lr = l.critic_lr = d.info.lr;
-  l.alpha_lr = d.info.alpha_lr;
-  l.target_divergence = d.info.target_divergence;
-  l.target_entropy_ratio = d.info.sac_target_ratio;
-  l.observation_embedding = d.info.observation_embedding;
   auto& t = o.train;
-  t.iterations = d.info.iterations;
-  t.updates_per_step = d.info.updates_per_step;
-  t.eval_interval = d.info.eval_interval;
-  t.eval_episodes = d.info.eval_episodes;
+  d.info.defaults.apply(l, t);
   if (a.has("lr")) {
     set_from(a, "lr", l.actor_lr);
     l.critic_lr = l.actor_lr;
@@ -307,8 +298,8 @@ int summarize(int argc, char** argv) {
 int domains() {
   for (const auto& e : registry())
     std::printf("%-18s %s\n%-18s defaults: %d iterations, %.2g updates/step, gamma %.2g, lr %.2g, alpha lr %.2g, D-bar %.2g, %d eval episodes every %d iterations\n",
-                e.info.name.c_str(), e.info.description.c_str(), "", e.info.iterations, e.info.updates_per_step, e.info.gamma,
-                e.info.lr, e.info.alpha_lr, e.info.target_divergence, e.info.eval_episodes, e.info.eval_interval);
+                e.info.name.c_str(), e.info.description.c_str(), "", e.info.defaults.iterations, e.info.defaults.updates_per_step, e.info.defaults.gamma,
+                e.info.defaults.lr, e.info.defaults.alpha_lr, e.info.defaults.target_divergence, e.info.defaults.eval_episodes, e.info.defaults.eval_interval);
   for (const auto& [name, why] : unavailable()) std::printf("%-18s (not available: %s)\n", name.c_str(), why.c_str());
   return 0;
 }

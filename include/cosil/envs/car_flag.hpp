@@ -13,6 +13,7 @@
 #include <array>
 
 #include "cosil/core/concepts.hpp"
+#include "cosil/train/defaults.hpp"
 
 namespace cosil::envs {
 
@@ -30,6 +31,11 @@ class CarFlag {
   static constexpr double min_position = -1.1, max_position = 1.1, max_speed = 0.07, power = 0.0015;
   static constexpr double blue_low = 0.3, blue_high = 0.7;  // priest at 0.5, half-width 0.2 (inclusive)
   static constexpr int limit = 160;
+  /// docs/algorithms.md §4.2: 1000 iterations (160 × 1005 = 160,800 steps), ρ 1, γ 0.9, lr 1e-3, α lr 1e-3,
+  /// 20 evaluation episodes every 5 iterations, D̄ = 1 squared action unit [D14].
+  static constexpr PaperDefaults paper_defaults{.iterations = 1000, .updates_per_step = 1.0, .gamma = 0.9, .lr = 1e-3,
+                                                .alpha_lr = 1e-3, .eval_interval = 5, .eval_episodes = 20,
+                                                .target_divergence = 1.0};
 
   Observation reset(Rng& rng) {
     s_ = State{};

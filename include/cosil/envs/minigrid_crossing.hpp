@@ -9,6 +9,7 @@
 #include <algorithm>
 
 #include "cosil/core/concepts.hpp"
+#include "cosil/train/defaults.hpp"
 #include "cosil/envs/minigrid/grid.hpp"
 
 namespace cosil::envs {
@@ -29,6 +30,10 @@ class MinigridCrossing {
   };
 
   static constexpr int size = 25, crossings = 10, limit = 100, internal_max_steps = 4 * 25 * 25;
+  /// As Minigrid-Memory's (provisional, docs/algorithms.md §4.2), with the paper's D̄ = 0 for this domain.
+  static constexpr PaperDefaults paper_defaults{.iterations = 1000, .updates_per_step = 1.0, .gamma = 0.99, .lr = 3e-4,
+                                                .alpha_lr = 3e-4, .eval_interval = 5, .eval_episodes = 10,
+                                                .target_divergence = 0.0, .target_entropy_ratio = 0.7};
 
   explicit MinigridCrossing(MinigridCrossingOptions options = {}) : options_(options) {}
 

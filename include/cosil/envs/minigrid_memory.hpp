@@ -7,6 +7,7 @@
 #pragma once
 
 #include "cosil/core/concepts.hpp"
+#include "cosil/train/defaults.hpp"
 #include "cosil/envs/minigrid/grid.hpp"
 
 namespace cosil::envs {
@@ -30,6 +31,11 @@ class MinigridMemory {
   };
 
   static constexpr int size = 17, limit = 100, internal_max_steps = 5 * 17 * 17;
+  /// Provisional (docs/algorithms.md §4.2, §5 item 5): the Bumps-2D schedule (1000 iterations, ρ 1, lr 3e-4, α lr
+  /// 3e-4), γ 0.99, 10 evaluation episodes every 5 iterations, D̄ = 1 nat; SAC-D's H̄ = 0.7 ln 3.
+  static constexpr PaperDefaults paper_defaults{.iterations = 1000, .updates_per_step = 1.0, .gamma = 0.99, .lr = 3e-4,
+                                                .alpha_lr = 3e-4, .eval_interval = 5, .eval_episodes = 10,
+                                                .target_divergence = 1.0, .target_entropy_ratio = 0.7};
 
   explicit MinigridMemory(MinigridMemoryOptions options = {}) : options_(options) {}
 

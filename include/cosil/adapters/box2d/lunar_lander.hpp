@@ -23,6 +23,7 @@
 #include <string>
 
 #include "cosil/core/concepts.hpp"
+#include "cosil/train/defaults.hpp"
 #include "cosil/core/error.hpp"
 
 namespace cosil::box2d {
@@ -305,6 +306,12 @@ class LunarLander {
  public:
   static constexpr int observed = View == LanderView::Full ? 8 : 5;
   static constexpr int default_limit = View == LanderView::Full ? 1000 : 160;
+  /// docs/algorithms.md §4.2 (-P and -V): 500 iterations (160 × 505 = 80,800 steps), ρ 0.2, γ 0.99, lr 3e-4, α lr
+  /// 3e-4, 10 evaluation episodes every 4 iterations; D̄ = 0.1 squared action units: the released flags give no
+  /// usable value [D14].
+  static constexpr PaperDefaults paper_defaults{.iterations = 500, .updates_per_step = 0.2, .gamma = 0.99, .lr = 3e-4,
+                                                .alpha_lr = 3e-4, .eval_interval = 4, .eval_episodes = 10,
+                                                .target_divergence = 0.1};
   using ActionSpace = Box<2>;  ///< (main engine, side engines), each in [−1, 1]
   using ObservationSpace = cosil::ObservationSpace<float, observed>;
   using Observation = typename ObservationSpace::Observation;

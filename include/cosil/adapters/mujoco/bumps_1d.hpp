@@ -20,6 +20,7 @@
 #include "cosil/adapters/mujoco/bumps_model.hpp"
 #include "cosil/adapters/mujoco/simulation.hpp"
 #include "cosil/core/concepts.hpp"
+#include "cosil/train/defaults.hpp"
 
 namespace cosil::mujoco {
 
@@ -55,6 +56,11 @@ class Bumps1D {
   static constexpr double narrow_parking = -0.9;
   static constexpr double left_threshold = -0.11, right_threshold = 0.15;
   static constexpr int limit = 100;
+  /// docs/algorithms.md §4.2: 500 iterations (100 × 505 = 50,500 steps), ρ 1, γ 0.9, lr 3e-4, α lr 1e-3, 20
+  /// evaluation episodes every 5 iterations, D̄ = 1 nat; SAC-D's H̄ = 0.7 ln 4.
+  static constexpr PaperDefaults paper_defaults{.iterations = 500, .updates_per_step = 1.0, .gamma = 0.9, .lr = 3e-4,
+                                                .alpha_lr = 1e-3, .eval_interval = 5, .eval_episodes = 20,
+                                                .target_divergence = 1.0, .target_entropy_ratio = 0.7};
   /// A move that has not reached its cell after this many simulation steps (40 s; a move normally takes about
   /// 400) is abandoned where it stands, so that a jammed finger cannot hang the program.
   static constexpr int max_move_steps = 20000;

@@ -20,6 +20,7 @@
 #include "cosil/adapters/mujoco/bumps_model.hpp"
 #include "cosil/adapters/mujoco/simulation.hpp"
 #include "cosil/core/concepts.hpp"
+#include "cosil/train/defaults.hpp"
 
 namespace cosil::mujoco {
 
@@ -62,6 +63,11 @@ class Bumps2D {
   static constexpr double drive_speed = 10.0;
   static constexpr double narrow_parking = -0.9;
   static constexpr int limit = 100;
+  /// docs/algorithms.md §4.2: 1000 iterations (100,500 steps), ρ 1, γ 0.9, lr 3e-4, α lr 3e-4, 20 evaluation
+  /// episodes every 5 iterations, D̄ = 1 nat; SAC-D's H̄ = 0.7 ln 5.
+  static constexpr PaperDefaults paper_defaults{.iterations = 1000, .updates_per_step = 1.0, .gamma = 0.9, .lr = 3e-4,
+                                                .alpha_lr = 3e-4, .eval_interval = 5, .eval_episodes = 20,
+                                                .target_divergence = 1.0, .target_entropy_ratio = 0.7};
   static constexpr int max_move_steps = 2000;  ///< 40 s of simulated time; a move normally takes about 80 steps
 
   Bumps2D() : Bumps2D(Options{}) {}

@@ -1,0 +1,164 @@
+#!/usr/bin/python3
+"""PyTorch timing reference for one TD3 or DAgger update (docs/algorithms.md §2.7, §2.8), the computation of
+`cosil-bench update --method td3|dagger`, on a padded time-major batch of B whole episodes (vector observations).
+
+Networks as docs/algorithms.md §3.1-§3.4: history [ReLU(Linear(|A|->8))(prev action), ReLU(Linear(obs->32))(o)]
+-> LSTM(128) | GRU(128); actor [history, ReLU(Linear(obs->32))(o)] -> MLP [128, 128] -> |A| (TD3: tanh) or
+2|A| (DAgger: mean, log-std); critic: own history, shortcut ReLU(Linear(obs+|A| -> 40)) on [o, a], two Q heads
+MLP [128, 128] -> 1.
+  td3     smoothed target action from the target actor, min of both target heads; critic Adam step; actor loss
+          -min(Q1, Q2) through the updated critic; actor Adam step; Polyak of both targets (tau 0.005)
+  dagger  <D(mu_t, pi_t)> over the valid slots: cross-entropy (discrete) or the squared distance on tanh(m);
+          one actor Adam step; no critic
+PyTorch computes every padded step; masks restrict the losses to the valid ones.
+
+  /usr/bin/python3 bench/torch_method_update.py --method td3 --case car-flag --threads 2 --json
+OMP/OPENBLAS_NUM_THREADS are set from --threads before torch is imported.
+"""
+import argparse
+import json
+import os
+import time
+
+CASES = {  # obs dim, action dim, discrete, episode limit, gamma, lr
+    "car-flag": (3, 1, False, 160, 0.9, 1e-3),
+    "bumps-1d": (3, 4, True, 100, 0.9, 3e-4),
+    "lunarlander-p": (5, 2, False, 160, 0.99, 3e-4),
+}
+ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+ap.add_argument("--method", choices=["td3", "dagger"], default="td3")
+ap.add_argument("--case", choices=sorted(CASES), default="car-flag")
+ap.add_argument("--memory", choices=["lstm", "gru"], default="lstm")
+ap.add_argument("--lengths", choices=["full", "mix"], default="full")
+ap.add_argument("--threads", type=int, default=1)
+ap.add_argument("--batch", type=int, default=32)
+ap.add_argument("--warmup", type=int, default=3)
+ap.add_argument("--iters", type=int, default=10)
+ap.add_argument("--seed", type=int, default=0)
+ap.add_argument("--json", action="store_true")
+args = ap.parse_args()
+for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS"):
+    os.environ[var] = str(args.threads)
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+import torch.nn as nn  # noqa: E402
+
+torch.set_num_threads(args.threads)
+torch.manual_seed(args.seed)
+OBS, A, DISCRETE, T, GAMMA, LR = CASES[args.case]
+if args.method == "td3" and DISCRETE:
+    raise SystemExit(f"--method td3: continuous actions only ({args.case} is discrete)")
+B, H, M = args.batch, 128, 128
+
+
+class History(nn.Module):
+    def __init__(self):
+        super().__init__()
+        self.act, self.obs = nn.Linear(A, 8), nn.Linear(OBS, 32)
+        self.rnn = (nn.LSTM if args.memory == "lstm" else nn.GRU)(40, H)
+
+    def forward(self, pa, o):  # (T+1, B, .) -> (T+1, B, H)
+        return self.rnn(torch.cat([torch.relu(self.act(pa)), torch.relu(self.obs(o))], -1))[0]
+
+
+def mlp(i, o):
+    return nn.Sequential(nn.Linear(i, M), nn.ReLU(), nn.Linear(M, M), nn.ReLU(), nn.Linear(M, o))
+
+
+class Actor(nn.Module):
+    def __init__(self, outputs):
+        super().__init__()
+        self.history, self.shortcut, self.head = History(), nn.Linear(OBS, 32), mlp(H + 32, outputs)
+
+    def forward(self, pa, o):
+        return self.head(torch.cat([self.history(pa, o), torch.relu(self.shortcut(o))], -1))
+
+
+class Critic(nn.Module):
+    def __init__(self):
+        super().__init__()
+        self.history, self.shortcut = History(), nn.Linear(OBS + A, 40)
+        self.q1, self.q2 = mlp(H + 40, 1), mlp(H + 40, 1)
+
+    def forward(self, pa, o, a):  # Q at every slot for actions a (T+1 or T slots)
+        h = self.history(pa, o)[: a.shape[0]]
+        x = torch.cat([h, torch.relu(self.shortcut(torch.cat([o[: a.shape[0]], a], -1)))], -1)
+        return self.q1(x).squeeze(-1), self.q2(x).squeeze(-1)
+
+
+rng = np.random.default_rng(args.seed)
+
+
+def batch():
+    lengths = np.full(B, T) if args.lengths == "full" else rng.integers(max(1, T // 4), T + 1, B)
+    L = int(lengths.max())
+    f = lambda *s: torch.tensor(rng.standard_normal(s), dtype=torch.float32)  # noqa: E731
+    mask = torch.tensor((np.arange(L)[:, None] < lengths[None, :]).astype(np.float32))  # (L, B)
+    if DISCRETE:
+        a = torch.nn.functional.one_hot(torch.tensor(rng.integers(0, A, (L, B))), A).float()
+        mu = torch.tensor(rng.integers(0, A, (L + 1, B)))
+    else:
+        a, mu = torch.tanh(f(L, B, A)), torch.tanh(f(L + 1, B, A))
+    done = torch.zeros(L, B)
+    pa = torch.cat([torch.zeros(1, B, A), a], 0)
+    return dict(o=f(L + 1, B, OBS), pa=pa, a=a, r=f(L, B), d=done, mu=mu, mask=mask, n=mask.sum())
+
+
+if args.method == "td3":
+    actor, critic = Actor(A), Critic()
+    actor_t, critic_t = Actor(A), Critic()
+    actor_t.load_state_dict(actor.state_dict())
+    critic_t.load_state_dict(critic.state_dict())
+    opt_a, opt_c = torch.optim.Adam(actor.parameters(), lr=LR), torch.optim.Adam(critic.parameters(), lr=LR)
+
+    def update(b):
+        with torch.no_grad():
+            nxt = torch.tanh(actor_t(b["pa"], b["o"]))[1:]
+            nxt = torch.clamp(nxt + torch.clamp(0.2 * torch.randn_like(nxt), -0.5, 0.5), -1, 1)
+            q1, q2 = critic_t(b["pa"][1:], b["o"][1:], nxt)
+            y = b["r"] + GAMMA * (1 - b["d"]) * torch.min(q1, q2)
+        q1, q2 = critic(b["pa"], b["o"], b["a"])
+        loss_q = ((((q1 - y) ** 2) + ((q2 - y) ** 2)) * b["mask"]).sum() / b["n"]
+        opt_c.zero_grad()
+        loss_q.backward()
+        opt_c.step()
+        critic.requires_grad_(False)
+        a = torch.tanh(actor(b["pa"], b["o"]))[:-1]
+        q1, q2 = critic(b["pa"], b["o"], a)
+        loss_pi = (-torch.min(q1, q2) * b["mask"]).sum() / b["n"]
+        opt_a.zero_grad()
+        loss_pi.backward()
+        opt_a.step()
+        critic.requires_grad_(True)
+        with torch.no_grad():
+            for tgt, src in ((critic_t, critic), (actor_t, actor)):
+                for tp, p in zip(tgt.parameters(), src.parameters()):
+                    tp.mul_(1 - 0.005).add_(p, alpha=0.005)
+else:
+    actor = Actor(A if DISCRETE else 2 * A)
+    opt_a = torch.optim.Adam(actor.parameters(), lr=LR)
+
+    def update(b):
+        x = actor(b["pa"], b["o"])[:-1]
+        if DISCRETE:
+            logp = torch.log(torch.clamp(torch.softmax(x, -1), min=1e-8))
+            d = -logp.gather(-1, b["mu"][:-1].unsqueeze(-1)).squeeze(-1)
+        else:
+            d = ((b["mu"][:-1] - torch.tanh(x[..., :A])) ** 2).mean(-1)
+        loss = (d * b["mask"]).sum() / b["n"]
+        opt_a.zero_grad()
+        loss.backward()
+        opt_a.step()
+
+batches = [batch() for _ in range(args.warmup + args.iters)]
+for b in batches[: args.warmup]:
+    update(b)
+times = []
+for b in batches[args.warmup:]:
+    t0 = time.perf_counter()
+    update(b)
+    times.append(time.perf_counter() - t0)
+result = dict(bench="torch_update", method=args.method, case=args.case, memory=args.memory, lengths=args.lengths,
+              threads=args.threads, B=B, T=T, ms_per_update=1e3 * float(np.median(times)), torch=torch.__version__)
+print(json.dumps(result) if args.json else f"{args.method} {args.case}: {result['ms_per_update']:.1f} ms per update")
