@@ -1,11 +1,25 @@
 #!/bin/bash
 # Runs cosil-bench and the PyTorch reference scripts alternately, same session, same cases (docs/performance.md).
 # Needs the bench preset built and scripts/setup-debian.sh --bench. Output: JSON lines; tools/bench_table.py formats them.
+#   bench/run_side_by_side.sh            every table of docs/performance.md
+#   bench/run_side_by_side.sh methods    only the TD3 / DAgger rows, with the COSIL Car-Flag rows as this session's baseline
 cd "$(dirname "$0")/.."
 B=./build/bench/bench/cosil-bench
 T=${TORCH_BENCH:-../shared/bench}
 export LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-openmp
 $B peak --threads 1; $B peak --threads 2
+methods() {  # TD3 and DAgger beside bench/torch_method_update.py; COSIL on Car-Flag as the baseline of the same session
+  for len in full mix; do for th in 1 2; do
+    $B update --case car-flag --lengths $len --threads $th --warmup 3 --iters 10
+    /usr/bin/python3 $T/torch_cosil_update.py --case car-flag --lengths $len --threads $th --warmup 3 --iters 10 --json
+    for spec in "td3 car-flag" "dagger car-flag" "dagger bumps-1d"; do
+      set -- $spec
+      $B update --method $1 --case $2 --lengths $len --threads $th --warmup 3 --iters 10
+      /usr/bin/python3 bench/torch_method_update.py --method $1 --case $2 --lengths $len --threads $th --warmup 3 --iters 10 --json
+    done
+  done; done
+}
+if [ "${1:-all}" = methods ]; then methods; exit 0; fi
 for mem in lstm gru; do for len in full mix; do for th in 1 2; do
   $B sequence --memory $mem --lengths $len --threads $th --warmup 3 --iters 10
   /usr/bin/python3 $T/torch_sequence_model.py --memory $mem --lengths $len --threads $th --warmup 3 --iters 10
@@ -20,3 +34,4 @@ for th in 1 2; do
   $B update --case car-flag --memory gru --threads $th --warmup 3 --iters 10
   /usr/bin/python3 $T/torch_cosil_update.py --case car-flag --memory gru --threads $th --warmup 3 --iters 10 --json
 done
+methods

@@ -160,5 +160,6 @@ for b in batches[args.warmup:]:
     update(b)
     times.append(time.perf_counter() - t0)
 result = dict(bench="torch_update", method=args.method, case=args.case, memory=args.memory, lengths=args.lengths,
-              threads=args.threads, B=B, T=T, ms_per_update=1e3 * float(np.median(times)), torch=torch.__version__)
-print(json.dumps(result) if args.json else f"{args.method} {args.case}: {result['ms_per_update']:.1f} ms per update")
+              threads=args.threads, B=B, T=T, ms_per_update_median=1e3 * float(np.median(times)),
+              ms_per_update_min=1e3 * min(times), torch=torch.__version__)
+print(json.dumps(result) if args.json else f"{args.method} {args.case}: {result['ms_per_update_median']:.1f} ms per update")

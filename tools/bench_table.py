@@ -14,11 +14,12 @@ for c, t in zip(rows[0::2], rows[1::2]):
         cms, tms, tfl = c["ms_per_iter"], t["ms_fwd_bwd_median"], t["gemm_flops"]
         flops, case, method = c["gemm_flops"], "-", "-"
     else:
-        cms, tms, tfl = c["ms_per_update"], t["ms_per_update_median"], t["gemm_flops_per_update"]
+        cms, tms, tfl = c["ms_per_update"], t["ms_per_update_median"], t.get("gemm_flops_per_update")
         flops, case, method = c["gemm_flops_per_update"], c["case"], c["method"]
     gf = c["gemm_gflops_per_s"]
     print(f"| {c['bench']} | {case} | {method} | {c['memory']} | {c['lengths']} | {c['threads']} | {cms:.1f} | {tms:.1f} | "
-          f"{tms / cms:.2f}x | {flops / 1e9:.2f} | {gf:.0f} | {100 * gf / peak[c['threads']]:.0f} % | {tfl / 1e9:.2f} |")
+          f"{tms / cms:.2f}x | {flops / 1e9:.2f} | {gf:.0f} | {100 * gf / peak[c['threads']]:.0f} % | "
+          f"{'-' if tfl is None else f'{tfl / 1e9:.2f}'} |")
 print()
 print("FMA peak (cosil-bench peak):", ", ".join(f"{k} thread(s) {v:.0f} GFLOP/s" for k, v in sorted(peak.items())))
 loads = [l.get("other_load", 0) for l in lines]
