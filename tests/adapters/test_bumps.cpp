@@ -45,7 +45,7 @@ double expert_success_rate(int n, std::uint64_t seed) {
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------------------------
-// Bumps-1D (domains.md §1)
+// Bumps-1D (docs/domains.md §1)
 
 TEST_CASE("Bumps-1D: reset distribution and observation layout", "[mujoco][bumps-1d]") {
   Bumps1D env;
@@ -231,7 +231,7 @@ TEST_CASE("Bumps-1D: same seed, same trajectory; bad input is rejected", "[mujoc
 }
 
 // ---------------------------------------------------------------------------------------------------------------
-// Bumps-2D (domains.md §2)
+// Bumps-2D (docs/domains.md §2)
 
 TEST_CASE("Bumps-2D: reset distribution and observation layout", "[mujoco][bumps-2d]") {
   Bumps2D env;

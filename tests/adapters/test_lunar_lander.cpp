@@ -196,7 +196,7 @@ TEST_CASE("LunarLander: same seed, same trajectory, whatever came before", "[box
   CHECK(trajectory(a, 100) != first);
 }
 
-// gym's heuristic on the full state (domains.md §4.5; the reference re-implementation measured 282 (sd 29) at the
+// gym's heuristic on the full state (docs/domains.md §4.5; the reference re-implementation measured 282 (sd 29) at the
 // 1000-step limit and 159 (sd 22) at 160, over 300 episodes). With 100 episodes the standard error is about 3 and
 // 2.2; the tolerances (±20, ±15) are about 6 standard errors, leaving room for Box2D 2.4 vs 2.3 differences and a
 // different random generator while still failing on any real error in the dynamics or the reward.

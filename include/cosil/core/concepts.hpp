@@ -29,7 +29,7 @@
 //   auto expert = [](const int& cue) { return cue; };                // the fully observable expert
 //   static_assert(cosil::Expert<decltype(expert), CueEnv>);
 //
-// Rules the training loop relies on (domains.md §0):
+// Rules the training loop relies on (docs/domains.md §0):
 // * reset(rng) starts an episode; every random draw of the environment comes from `rng` (or from a
 //   generator seeded from it), so the same seed gives the same episode.
 // * step(action) returns Step{observation, reward, terminated, truncated, success}. `terminated` is a
@@ -37,7 +37,7 @@
 //   `terminated = false`). The training loop also truncates at episode_limit() if the env does not.
 // * Continuous actions are in [-1, 1]^D and are clipped by the environment.
 // * state() is defined in every state, the terminal one included: the expert is queried at every
-//   observation of an episode, its last one too (algorithms.md [D1]).
+//   observation of an episode, its last one too (docs/algorithms.md [D1]).
 #pragma once
 
 #include <concepts>

@@ -1,7 +1,7 @@
 // cosil/core/spaces.hpp — action and observation spaces.
 //
-// Discrete actions are numbers 0 … N-1 (one-hot vectors inside the networks, algorithms.md §1.1);
-// continuous actions live in [-1, 1]^D and are clipped by the environment (domains.md §0.1).
+// Discrete actions are numbers 0 … N-1 (one-hot vectors inside the networks, docs/algorithms.md §1.1);
+// continuous actions live in [-1, 1]^D and are clipped by the environment (docs/domains.md §0.1).
 #pragma once
 
 #include <algorithm>

@@ -3,12 +3,12 @@
 
 namespace cosil {
 
-/// The result of Env::step (domains.md §0.1).
+/// The result of Env::step (docs/domains.md §0.1).
 ///
 /// `terminated` is a genuine end of the episode by the environment (d_t = 1: no bootstrap);
 /// `truncated` means the episode limit was reached (d_t = 0: the last transition bootstraps,
-/// algorithms.md §1.2). `success` is the domain's success flag; the flag of an episode's last step is the
-/// episode's success (domains.md §0.2).
+/// docs/algorithms.md §1.2). `success` is the domain's success flag; the flag of an episode's last step is the
+/// episode's success (docs/domains.md §0.2).
 template <class Observation>
 struct Step {
   Observation observation;

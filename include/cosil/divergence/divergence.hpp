@@ -1,4 +1,4 @@
-// cosil/divergence/divergence.hpp — the regulariser R_k of the soft actor-critic family (algorithms.md §2.1).
+// cosil/divergence/divergence.hpp — the regulariser R_k of the soft actor-critic family (docs/algorithms.md §2.1).
 //
 // COSIL replaces SAC's entropy bonus by a divergence D(μ_k, π_k) to the state expert. With R_k in place of
 // the usual log π, every method of the family has the same shape (§2.2, §2.3, §2.5, §2.6):

@@ -1,4 +1,4 @@
-// cosil/envs/car_flag.hpp — Car-Flag (continuous), domains.md §3.
+// cosil/envs/car_flag.hpp — Car-Flag (continuous), docs/domains.md §3.
 //
 // A car on a flat track [−1.1, 1.1] must reach the green flag ("heaven", +1) at one end and avoid the red one
 // ("hell", −1) at the other; the sides are drawn per episode and hidden. The blue flag's region 0.3 ≤ x ≤ 0.7
@@ -86,7 +86,7 @@ class CarFlag {
   int steps_ = 0;
 };
 
-/// Full throttle towards heaven (domains.md §3.6).
+/// Full throttle towards heaven (docs/domains.md §3.6).
 struct CarFlagExpert {
   CarFlag::ActionSpace::Action operator()(const CarFlag::State& s) const { return {s.heaven > 0 ? 1.0f : -1.0f}; }
 };

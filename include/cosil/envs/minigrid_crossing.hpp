@@ -1,4 +1,4 @@
-// cosil/envs/minigrid_crossing.hpp — Minigrid-Crossing, SimpleCrossing S25N10 (domains.md §7).
+// cosil/envs/minigrid_crossing.hpp — Minigrid-Crossing, SimpleCrossing S25N10 (docs/domains.md §7).
 //
 // A 25×25 room crossed by 10 rivers of walls (the paper's "stone"; lava as an option), each with one opening
 // on a random path from the top-left start to the goal in the bottom-right corner; the agent sees a 7×7 view.
@@ -121,7 +121,7 @@ class MinigridCrossing {
   int steps_ = 0;
 };
 
-/// Shortest path to the goal through empty cells (lava and walls are never entered), domains.md §7.3.
+/// Shortest path to the goal through empty cells (lava and walls are never entered), docs/domains.md §7.3.
 struct MinigridCrossingExpert {
   int operator()(const MinigridCrossing::State& s) const {
     using namespace minigrid;

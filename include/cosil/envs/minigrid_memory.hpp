@@ -1,4 +1,4 @@
-// cosil/envs/minigrid_memory.hpp — Minigrid-Memory, MemoryS17Random (domains.md §6).
+// cosil/envs/minigrid_memory.hpp — Minigrid-Memory, MemoryS17Random (docs/domains.md §6).
 //
 // A cue object (key or ball) lies in a small room on the left; at the end of a corridor a key and a ball lie
 // one above and one below the corridor's end. The agent must step next to the object that matches the cue.
@@ -111,7 +111,7 @@ class MinigridMemory {
   int steps_ = 0;
 };
 
-/// Shortest path to an object of the cue's type right of the start room (domains.md §6.5); it ends on the
+/// Shortest path to an object of the cue's type right of the start room (docs/domains.md §6.5); it ends on the
 /// success cell, next to the matching object.
 struct MinigridMemoryExpert {
   int operator()(const MinigridMemory::State& s) const {

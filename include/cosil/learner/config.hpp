@@ -1,4 +1,4 @@
-// cosil/learner/config.hpp — the hyperparameters of a learner, with the paper's defaults (algorithms.md
+// cosil/learner/config.hpp — the hyperparameters of a learner, with the paper's defaults (docs/algorithms.md
 // §4.1), validated when a learner is built: a bad value names itself in the error.
 #pragma once
 
@@ -11,7 +11,7 @@
 
 namespace cosil {
 
-/// How α is set (algorithms.md §1.6, §2.4).
+/// How α is set (docs/algorithms.md §1.6, §2.4).
 enum class AlphaMode { adaptive, fixed, linear_decay, exponential_decay };
 
 inline const char* to_string(AlphaMode m) {

@@ -4,7 +4,7 @@
 //   using CosilD = cosil::Learner<cosil::CrossEntropy, cosil::Discrete<3>, cosil::memory::Lstm<128>>; // discrete
 //   using Sac = cosil::Learner<cosil::Entropy, cosil::Box<1>, cosil::memory::Gru<128>>;              // plain SAC
 //
-// One update (algorithms.md §1.5), on a batch of B whole episodes (cosil/replay/batch.hpp):
+// One update (docs/algorithms.md §1.5), on a batch of B whole episodes (cosil/replay/batch.hpp):
 //   1. one actor pass over every observation slot: π_k and R_k (the divergence D(μ_k, π_k), or log π for SAC);
 //      its slots k = t + 1 serve the critic target, its slots k = t the actor loss (the actor does not change
 //      in between, so one pass — with the same reparameterised samples — serves both);

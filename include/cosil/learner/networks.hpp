@@ -1,4 +1,4 @@
-// cosil/learner/networks.hpp — the recurrent actor and twin critic of algorithms.md §3.1–§3.4.
+// cosil/learner/networks.hpp — the recurrent actor and twin critic of docs/algorithms.md §3.1–§3.4.
 //
 //   history   x_k = [ReLU(Linear(|A| → 8))(ā_k), encoder(o_k)] → LSTM/GRU(128), zero initial state
 //   actor     MLP [128, 128] on [h_k, shortcut(o_k)] → logits (discrete) or [mean; log-std] (continuous)

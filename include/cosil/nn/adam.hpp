@@ -1,6 +1,6 @@
 // cosil/nn/adam.hpp — Adam, step for step identical to torch.optim.Adam (no weight decay, no amsgrad):
 //   m ← β₁m + (1−β₁)g,  v ← β₂v + (1−β₂)g²,  p ← p − (lr / (1−β₁ᵗ)) · m / (√v / √(1−β₂ᵗ) + ε)
-// with β = (0.9, 0.999) and ε = 1e-8 by default (algorithms.md §1.5).
+// with β = (0.9, 0.999) and ε = 1e-8 by default (docs/algorithms.md §1.5).
 #pragma once
 
 #include <cmath>

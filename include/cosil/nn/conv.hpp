@@ -1,4 +1,4 @@
-// cosil/nn/conv.hpp — Conv2d, MaxPool2d and Flatten for the image and grid encoders (algorithms.md §3.3).
+// cosil/nn/conv.hpp — Conv2d, MaxPool2d and Flatten for the image and grid encoders (docs/algorithms.md §3.3).
 //
 // Layout inside a convolution stack: one column per sample, each image stored height × width × channels
 // with the channel fastest ("HWC", the layout in which Minigrid's 7×7×3 views arrive). With that layout a

@@ -1,4 +1,4 @@
-// cosil/nn/encoder.hpp — observation encoders (algorithms.md §3.3): a convolution stack with ReLUs, optional
+// cosil/nn/encoder.hpp — observation encoders (docs/algorithms.md §3.3): a convolution stack with ReLUs, optional
 // max-pooling, PyTorch-order flatten and an optional Linear + ReLU, for the Minigrid grid and the
 // Block-Picking depth image. Vector observations use Mlp with a ReLU output (cosil/nn/mlp.hpp).
 #pragma once

@@ -1,4 +1,4 @@
-// cosil/nn/heads.hpp — the policy output distributions (algorithms.md §2.3, §2.6, §3.1).
+// cosil/nn/heads.hpp — the policy output distributions (docs/algorithms.md §2.3, §2.6, §3.1).
 //
 // Both heads are pure functions of the output layer's activations, one column per history, with an explicit
 // backward: the learner computes the loss's gradient w.r.t. what the head produced (the sampled action, its
@@ -14,7 +14,7 @@
 
 namespace cosil::nn {
 
-/// The tanh-squashed Gaussian of SAC (algorithms.md §2.3, §2.6):
+/// The tanh-squashed Gaussian of SAC (docs/algorithms.md §2.3, §2.6):
 ///   σ = exp(clamp(ℓ, −20, 2)),  u = m + σ ⊙ ε (ε ~ N(0, I)),  ã = tanh(u)  (reparameterised),
 ///   log π(ã | h) = Σ_j [ log N(u_j; m_j, σ_j) − log(1 − ã_j² + 1e-6) ],   deterministic action tanh(m).
 template <class S>

@@ -1,4 +1,4 @@
-// cosil/nn/init.hpp — the initialisations of algorithms.md §3.4, seeded and deterministic.
+// cosil/nn/init.hpp — the initialisations of docs/algorithms.md §3.4, seeded and deterministic.
 //
 // The distributions are PyTorch's (the values are not: they come from cosil::Rng, not torch's generator).
 #pragma once

@@ -2,7 +2,7 @@
 //
 // Backward is split in two (as RLtools does): `backward_input` gives dX = Wᵀ·dY without touching the
 // parameter gradients, and `accumulate_gradients` adds dW += dY·Xᵀ and db += Σ_columns dY. The actor update
-// needs dQ/da through the critic while the critic's gradients stay untouched (algorithms.md §1.5 step 3).
+// needs dQ/da through the critic while the critic's gradients stay untouched (docs/algorithms.md §1.5 step 3).
 #pragma once
 
 #include <string>

@@ -3,7 +3,7 @@
 // PyTorch's nn.LSTM layout, so weights can be exchanged: weight_ih (4H × in), weight_hh (4H × H), bias_ih
 // and bias_hh (4H), gates stacked i, f, g, o:
 //   i = σ(·), f = σ(·), g = tanh(·), o = σ(·)  of  W_ih·x_t + b_ih + W_hh·h_{t-1} + b_hh
-//   c_t = f ⊙ c_{t-1} + i ⊙ g,    h_t = o ⊙ tanh(c_t),    h_{-1} = c_{-1} = 0 (training; algorithms.md §1.3)
+//   c_t = f ⊙ c_{t-1} + i ⊙ g,    h_t = o ⊙ tanh(c_t),    h_{-1} = c_{-1} = 0 (training; docs/algorithms.md §1.3)
 //
 // Cost structure (architecture.md, performance rules): the input projections of all steps are one product
 // before the time loop; inside the loop only the recurrent product W_hh·h_{t-1} of the running sequences;

@@ -1,4 +1,4 @@
-// cosil/replay/batch.hpp — a sampled batch of whole episodes, packed time-major (algorithms.md §1.4).
+// cosil/replay/batch.hpp — a sampled batch of whole episodes, packed time-major (docs/algorithms.md §1.4).
 //
 // An episode of T_e transitions has T_e + 1 observation slots k = 0 … T_e. The batch packs the B episodes'
 // observation slots with nn::PackedLayout (lengths T_e + 1), so every per-observation tensor (O, Ā, M)

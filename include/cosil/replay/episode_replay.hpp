@@ -1,4 +1,4 @@
-// cosil/replay/episode_replay.hpp — the episode replay buffer (algorithms.md §1.2, §1.3).
+// cosil/replay/episode_replay.hpp — the episode replay buffer (docs/algorithms.md §1.2, §1.3).
 //
 // Whole episodes: T + 1 observations (each stored once, in the observation space's own scalar type — uint8
 // for grids and images), T + 1 expert actions (the last observation's too [D1]), T actions, T rewards and

@@ -1,5 +1,5 @@
 // cosil/adapters/box2d/lunar_lander.hpp — continuous LunarLander on Box2D 2.4, and the paper's partially
-// observable wrappers LunarLander-P and LunarLander-V (domains.md §4). Needs the target cosil::box2d
+// observable wrappers LunarLander-P and LunarLander-V (docs/domains.md §4). Needs the target cosil::box2d
 // (Debian package libbox2d-dev).
 //
 // The core environment is gym 0.21's LunarLanderContinuous-v2 rebuilt on Box2D's C++ API with every constant of

@@ -1,4 +1,4 @@
-// cosil/adapters/mujoco/bumps_1d.hpp — Bumps-1D on MuJoCo (domains.md §1). Needs the target cosil::mujoco.
+// cosil/adapters/mujoco/bumps_1d.hpp — Bumps-1D on MuJoCo (docs/domains.md §1). Needs the target cosil::mujoco.
 //
 // Two movable bumps lie on a table; a finger on a horizontal slide moves one cell at a time above them, with a
 // compliant ("soft") or a stiff ("hard") wide finger. The agent must push the right bump to the right without

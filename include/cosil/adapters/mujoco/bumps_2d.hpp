@@ -1,4 +1,4 @@
-// cosil/adapters/mujoco/bumps_2d.hpp — Bumps-2D on MuJoCo (domains.md §2). Needs the target cosil::mujoco.
+// cosil/adapters/mujoco/bumps_2d.hpp — Bumps-2D on MuJoCo (docs/domains.md §2). Needs the target cosil::mujoco.
 //
 // The finger of Bumps-1D (always soft) moves on a 4 × 4 grid above a large and a small bump. The only reward is
 // for staying on the large bump after both bumps have been touched; the agent tells them apart by the size of

@@ -1,4 +1,4 @@
-// cosil/adapters/mujoco/bumps_model.hpp — the MuJoCo models of Bumps-1D and Bumps-2D (domains.md §1.8, §2.8),
+// cosil/adapters/mujoco/bumps_model.hpp — the MuJoCo models of Bumps-1D and Bumps-2D (docs/domains.md §1.8, §2.8),
 // generated from one description: the reference's "gripah" finger above two bumps. Lengths are the reference's
 // units (one Bumps-1D cell = 8, one Bumps-2D cell = 16).
 //

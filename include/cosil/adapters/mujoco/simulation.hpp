@@ -2,7 +2,7 @@
 // (Debian libmujoco-dev 2.2.2; target cosil::mujoco).
 //
 // * A model is compiled once from XML text held in memory (through a heap-allocated virtual file system: the
-//   Debian package ships no model files, domains.md §8.1) and shared, read-only, by every environment instance;
+//   Debian package ships no model files, docs/domains.md §8.1) and shared, read-only, by every environment instance;
 //   each instance owns its own mjData. The domains never write to the model: per-episode and per-step settings
 //   live in mjData (mocap bodies, applied forces), so instances on different threads cannot disturb each other.
 // * MuJoCo failures become exceptions: a model that does not compile raises cosil::IoError with MuJoCo's own
@@ -76,7 +76,7 @@ inline int dof_of(const mjModel* m, const char* joint) { return m->jnt_dofadr[id
 /// Drives a slide until the position sensor value `sensor` has passed `target` in direction `dir` (±1): before
 /// each mj_step, `before_step(d)` sets the controls and forces. The sensor is read after mj_step, i.e. one step
 /// stale (MuJoCo computes sensors before integrating); the Bumps domains keep this so that a move stops at the
-/// same step as the reference (domains.md §1.5 item 4). Gives up after `max_steps` (a jammed finger cannot hang
+/// same step as the reference (docs/domains.md §1.5 item 4). Gives up after `max_steps` (a jammed finger cannot hang
 /// the program) and returns the number of steps taken.
 template <class BeforeStep>
 int drive_until_past(const mjModel* m, mjData* d, int sensor, double target, int dir, int max_steps,

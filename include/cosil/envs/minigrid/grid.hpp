@@ -1,5 +1,5 @@
 // cosil/envs/minigrid/grid.hpp — the MiniGrid world shared by Minigrid-Memory and Minigrid-Crossing
-// (domains.md §6.2, §6.4, §6.5): cells, the egocentric 7×7×3 view with MiniGrid's visibility sweep, the
+// (docs/domains.md §6.2, §6.4, §6.5): cells, the egocentric 7×7×3 view with MiniGrid's visibility sweep, the
 // turn/forward actions, and the shortest-path state expert over (x, y, direction).
 #pragma once
 
@@ -74,7 +74,7 @@ inline constexpr int view_size = 7;
 inline constexpr int view_values = view_size * view_size * 3;
 using View = std::array<std::uint8_t, view_values>;
 
-/// The agent's egocentric 7×7×3 view (domains.md §6.4), stored [view_y][view_x][channel] — the HWC layout of
+/// The agent's egocentric 7×7×3 view (docs/domains.md §6.4), stored [view_y][view_x][channel] — the HWC layout of
 /// the reference's channels-first (3, 7, 7) = [channel][view_y][view_x] tensor. The agent sits at view
 /// (x 3, y 6), facing −y.
 inline View egocentric_view(const Grid& g, const Pose& p) {
@@ -148,7 +148,7 @@ inline Pose move(const Grid& g, Pose p, int action) {
   return p;
 }
 
-/// The state expert of domains.md §6.5 / §7.3: breadth-first search over (x, y, dir) from the agent's pose,
+/// The state expert of docs/domains.md §6.5 / §7.3: breadth-first search over (x, y, dir) from the agent's pose,
 /// moving only through `traversable` cells; returns the first action of a shortest path to any pose whose
 /// cell satisfies `is_goal`. Ties between equal-length paths go to the action tried first (left, right,
 /// forward). Returns `forward` if no goal is reachable.
