@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """Writes PyTorch references of ONE full learner update (tests/data/fixtures/update_*.txt) on a tiny fixed batch
 of two whole episodes and tiny networks with random weights: COSIL discrete with the cross-entropy, KL and total
-variation; COSIL continuous (squared distance); recurrent SAC and SAC-D; recurrent and Markovian TD3; DAgger
-discrete and continuous; Markovian COSIL.
+variation; COSIL continuous (squared distance, and the released code's form); recurrent SAC and SAC-D; recurrent
+and Markovian TD3; DAgger discrete and continuous; Markovian COSIL; BC+SAC, BC2SAC (its BC phase) and ADV-Off,
+discrete and continuous.
 
 Run with Debian's python3-torch:   /usr/bin/python3 tools/make_update_fixtures.py    (not run by CI)
 
@@ -89,8 +90,11 @@ class Actor(nn.Module):
         self.history, self.shortcut = History(A, markov), nn.Linear(OBS, EO)
         self.mlp = mlp(self.history.width() + EO, outputs if outputs else (A if discrete else 2 * A))
 
+    def features(self, pa, o):  # the head's input [h_k, shortcut(o_k)]
+        return torch.cat([self.history(pa, o), torch.relu(self.shortcut(o))], -1)
+
     def forward(self, pa, o):
-        return run_mlp(self.mlp, torch.cat([self.history(pa, o), torch.relu(self.shortcut(o))], -1))
+        return run_mlp(self.mlp, self.features(pa, o))
 
     def named(self, prefix="actor"):
         d = self.history.named(f"{prefix}.history")
@@ -157,27 +161,42 @@ def randomise(g, modules):
                 p.copy_(torch.randn(p.shape, generator=g) * 0.5)
 
 
-def case(name, discrete, cosil, seed, reg=None, markov=False):
+def case(name, discrete, cosil, seed, reg=None, markov=False, hybrid=None, reference=False):
     """The soft actor-critic family: reg = 'ce' | 'kl' | 'tv' (discrete COSIL), 'sq' (continuous COSIL) or
-    'entropy' (SAC / SAC-D)."""
+    'entropy' (SAC / SAC-D). hybrid = 'bc+sac' | 'bc2sac' (its BC phase) | 'adv' keeps SAC's entropy and adds the
+    imitation loss d_t (cross-entropy / squared distance on tanh(m)) to the actor loss, sections 2.9-2.11:
+    per step (1 - w_t) l_RL + w_t d_t (+ d_aux for ADV-Off, w_t = exp(-alpha_adv d_aux) detached). reference=True is
+    continuous COSIL in the released code's form (section 2.3): D on the pre-tanh mean, +alpha D in the target."""
+    if hybrid:
+        cosil, reg = False, "entropy"
     reg = reg or (("ce" if discrete else "sq") if cosil else "entropy")
     g = torch.Generator().manual_seed(seed)
     A = 3 if discrete else 1
     actor, critic = Actor(A, discrete, markov), Critic(A, discrete, markov)
-    randomise(g, [actor, critic])
+    aux = mlp(actor.history.width() + EO, A if discrete else 2 * A) if hybrid == "adv" else None
+    randomise(g, [actor, critic] + ([aux] if aux is not None else []))
     target = Critic(A, discrete, markov)
     target.load_state_dict(critic.state_dict())
     log_alpha = torch.tensor([0.2], requires_grad=True)
     eps_data, arrays = make_episodes(g, A, discrete)
-    before = {**actor.named(), **critic.named("critic")}
+    aux_named = mlp_named(aux, "actor_auxiliary") if aux is not None else {}
+    before = {**actor.named(), **critic.named("critic"), **aux_named}
     for key, p in before.items():
         arrays["before." + key] = p.detach().clone().reshape(p.shape[0], -1)
     arrays["before.log_alpha"] = log_alpha.detach().clone().reshape(1, 1)
     alpha = log_alpha.exp().item()
     n0 = sum(LENGTHS)
 
+    def imitation(x, e):  # d = D(mu, pi) of a head's outputs x: cross-entropy, or squared distance on tanh(mean)
+        if discrete:
+            return -(e["mu"] * torch.log(torch.clamp(torch.softmax(x, -1), min=1e-8))).sum(-1)
+        return ((e["mu"] - torch.tanh(x[:, :A])) ** 2).mean(-1)
+
     def policy(e):
         x = actor(e["pa"], e["o"])
+        out = {"imitation": imitation(x, e)}
+        if aux is not None:
+            out["aux"] = imitation(run_mlp(aux, actor.features(e["pa"], e["o"])), e)
         if discrete:
             probs = torch.softmax(x, -1)
             logp = torch.log(torch.clamp(probs, min=1e-8))
@@ -187,14 +206,26 @@ def case(name, discrete, cosil, seed, reg=None, markov=False):
                 r = (e["mu"] - probs).abs().max(-1).values
             else:
                 r = (probs * logp).sum(-1)
-            return {"probs": probs, "reg": r}
+            return {**out, "probs": probs, "reg": r}
         mean, ls = x[:, :A], torch.clamp(x[:, A:], -20, 2)
         std = torch.exp(ls)
         u = mean + std * e["eps"]
         act = torch.tanh(u)
         logp = (torch.distributions.Normal(mean, std).log_prob(u) - torch.log(1 - act * act + 1e-6)).sum(-1)
-        r = ((e["mu"] - torch.tanh(mean)) ** 2).mean(-1) if cosil else logp
-        return {"act": act, "reg": r}
+        if reference:
+            r = ((e["mu"] - mean) ** 2).mean(-1)
+        else:
+            r = ((e["mu"] - torch.tanh(mean)) ** 2).mean(-1) if cosil else logp
+        return {**out, "act": act, "reg": r}
+
+    def imitation_weight(pi, now):  # w_t of each step's actor loss
+        if hybrid == "bc+sac":
+            return torch.full_like(pi["imitation"][now], BC_WEIGHT)
+        if hybrid == "bc2sac":
+            return torch.ones_like(pi["imitation"][now])  # the BC phase
+        if hybrid == "adv":
+            return torch.exp(-ADVISOR_ALPHA * pi["aux"][now].detach())
+        return torch.zeros_like(pi["imitation"][now])
 
     # 1. one actor pass; 2. targets with the target critic at the next slots
     pis = [policy(e) for e in eps_data]
@@ -208,7 +239,7 @@ def case(name, discrete, cosil, seed, reg=None, markov=False):
                 v = (pi["probs"][nxt] * torch.min(q1, q2)).sum(-1)
             else:
                 v = torch.min(q1, q2).squeeze(-1)
-            v = v - alpha * pi["reg"][nxt]
+            v = v + alpha * pi["reg"][nxt] if reference else v - alpha * pi["reg"][nxt]
             ys.append(e["r"] + GAMMA * (1 - e["d"]) * v)
     # 3. critic step
     critic_opt = torch.optim.Adam(critic.parameters(), lr=LR)
@@ -227,17 +258,24 @@ def case(name, discrete, cosil, seed, reg=None, markov=False):
     critic_opt.step()
     # 4. actor step through the updated critic (frozen)
     critic.requires_grad_(False)
-    actor_opt = torch.optim.Adam(actor.parameters(), lr=LR)
-    loss_pi, stat = 0, 0
+    actor_opt = torch.optim.Adam(list(actor.parameters()) + (list(aux.parameters()) if aux is not None else []), lr=LR)
+    loss_pi, stat, imit, aux_imit, weight = 0, 0, 0, 0, 0
     for e, pi in zip(eps_data, pis):
         T = e["r"].shape[0]
         now = slice(0, T)
         q1, q2 = critic(e["pa"], e["o"], now, None if discrete else pi["act"][now])
         if discrete:
-            loss_pi = loss_pi + ((pi["probs"][now] * -torch.min(q1, q2).detach()).sum(-1) + alpha * pi["reg"][now]).sum()
+            l_rl = (pi["probs"][now] * -torch.min(q1, q2).detach()).sum(-1) + alpha * pi["reg"][now]
         else:
-            loss_pi = loss_pi + (alpha * pi["reg"][now] - torch.min(q1, q2).squeeze(-1)).sum()
+            l_rl = alpha * pi["reg"][now] - torch.min(q1, q2).squeeze(-1)
+        w = imitation_weight(pi, now)
+        loss_pi = loss_pi + ((1 - w) * l_rl + w * pi["imitation"][now]).sum()
+        if aux is not None:
+            loss_pi = loss_pi + pi["aux"][now].sum()
+            aux_imit = aux_imit + pi["aux"][now].detach().sum()
         stat = stat + pi["reg"][now].detach().sum()
+        imit = imit + pi["imitation"][now].detach().sum()
+        weight = weight + w.sum()
     loss_pi, stat = loss_pi / n0, stat / n0
     actor_opt.zero_grad()
     loss_pi.backward()
@@ -249,17 +287,23 @@ def case(name, discrete, cosil, seed, reg=None, markov=False):
             tp.mul_(1 - TAU).add_(p, alpha=TAU)
     alpha_opt = torch.optim.Adam([log_alpha], lr=ALPHA_LR)
     gap = (D_BAR - stat) if cosil else (-stat - H_BAR)
-    alpha_loss = (log_alpha.exp() * gap).sum()
-    alpha_opt.zero_grad()
-    alpha_loss.backward()
-    alpha_opt.step()
-    after = {**actor.named(), **critic.named("critic"), **target.named("critic_target")}
+    if hybrid != "bc2sac":  # BC2SAC's alpha is frozen during its BC phase
+        alpha_loss = (log_alpha.exp() * gap).sum()
+        alpha_opt.zero_grad()
+        alpha_loss.backward()
+        alpha_opt.step()
+    after = {**actor.named(), **critic.named("critic"), **target.named("critic_target"), **aux_named}
     for key, p in after.items():
         arrays["after." + key] = p.detach().clone().reshape(p.shape[0], -1)
     arrays["after.log_alpha"] = log_alpha.detach().clone().reshape(1, 1)
     arrays["critic_loss"] = [[loss_q.item()]]
     arrays["actor_loss"] = [[loss_pi.item()]]
     arrays["statistic"] = [[stat.item()]]
+    if hybrid:
+        arrays["imitation"] = [[(imit / n0).item()]]
+    if hybrid == "adv":
+        arrays["auxiliary_imitation"] = [[(aux_imit / n0).item()]]
+        arrays["advisor_weight"] = [[(weight / n0).item()]]
     write(name, arrays)
 
 
@@ -356,6 +400,7 @@ def dagger_case(name, discrete, seed):
 
 
 TD3_TARGET_NOISE, TD3_NOISE_CLIP = 0.2, 0.5
+BC_WEIGHT, ADVISOR_ALPHA = 0.3, 2.0  # not the defaults 0.5 and 20: a fixture must tell the two terms apart
 
 if __name__ == "__main__":
     os.makedirs(OUT, exist_ok=True)
@@ -370,3 +415,10 @@ if __name__ == "__main__":
     td3_case("td3_markov", seed=9, markov=True)
     dagger_case("dagger_discrete", discrete=True, seed=10)
     dagger_case("dagger_continuous", discrete=False, seed=11)
+    case("bc_sac_discrete", discrete=True, cosil=False, seed=12, hybrid="bc+sac")
+    case("bc_sac_continuous", discrete=False, cosil=False, seed=13, hybrid="bc+sac")
+    case("bc2sac_discrete", discrete=True, cosil=False, seed=14, hybrid="bc2sac")
+    case("bc2sac_continuous", discrete=False, cosil=False, seed=15, hybrid="bc2sac")
+    case("adv_off_discrete", discrete=True, cosil=False, seed=16, hybrid="adv")
+    case("adv_off_continuous", discrete=False, cosil=False, seed=17, hybrid="adv")
+    case("cosil_continuous_reference", discrete=False, cosil=True, seed=18, reference=True)

@@ -117,7 +117,13 @@ std::string train_help() {
 template <class T>
 void set_from(const Args& a, const std::string& flag, T& field) {
   if (!a.has(flag)) return;
-  if (!record::parse(a.str(flag), field)) throw Error("--" + flag + " = '" + a.str(flag) + "': not a valid value");
+  if (record::parse(a.str(flag), field)) return;
+  std::string expected = "not a valid value";
+  if constexpr (std::is_enum_v<T>) {
+    expected = "must be one of ";
+    for (const T v : all_values(T{})) expected += std::string(expected.back() == ' ' ? "" : ", ") + to_string(v);
+  }
+  throw Error("--" + flag + " = '" + a.str(flag) + "': " + expected);
 }
 
 int train(int argc, char** argv) {
@@ -133,6 +139,7 @@ int train(int argc, char** argv) {
   auto& l = o.learner;
   auto& t = o.train;
   d.info.defaults.apply(l, t);
+  apply_method_defaults(a.str("method", o.method), l);
   if (a.has("lr")) {
     set_from(a, "lr", l.actor_lr);
     l.critic_lr = l.actor_lr;
@@ -157,10 +164,23 @@ int train(int argc, char** argv) {
   require_memory(o.memory);
   if (o.threads < 1 || o.threads > 256) throw Error("--threads = " + std::to_string(o.threads) + ": must be in [1, 256]");
   t.out = a.str("out", "runs/" + o.domain + "-" + o.method + "-" + std::to_string(t.seed));
-  l.validate();
-  t.validate();
+  // a rejected value is reported under its flag: "bc_weight = 2: ..." reads "--bc-weight = 2: ..."
+  auto as_flags = [&](auto&& validate) {
+    try {
+      validate();
+    } catch (const Error& e) {
+      const std::string what = e.what();
+      const auto eq = what.find(" = ");
+      if (eq == std::string::npos || !a.has(flag_of(what.substr(0, eq).c_str()))) throw;
+      throw Error("--" + flag_of(what.substr(0, eq).c_str()) + what.substr(eq));
+    }
+  };
+  as_flags([&] { l.validate(); });
+  as_flags([&] { t.validate(); });
   nn::set_num_threads(o.threads);
-  return d.train(o);
+  int rc = 0;
+  as_flags([&] { rc = d.train(o); });  // the learner's own checks (--divergence-form for its method, ...)
+  return rc;
 }
 
 int eval(int argc, char** argv) {

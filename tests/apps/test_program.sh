@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The cosil program end to end: every method (and the Markovian memory) trains one iteration on car-flag, writes
-# its run files and evaluates through cosil::Policy; bad method and memory names and a corrupted run.cfg are
-# refused naming the bad thing.   tests/apps/test_program.sh PATH_TO_COSIL
+# its run files and evaluates through cosil::Policy; bad method and memory names, out-of-range method options and
+# a corrupted run.cfg are refused naming the bad thing.   tests/apps/test_program.sh PATH_TO_COSIL
 set -euo pipefail
 cosil=$1
 dir=$(mktemp -d)
@@ -9,7 +9,7 @@ trap 'rm -rf "$dir"' EXIT
 passed=0
 fail() { echo "FAIL: $*" >&2; exit 1; }
 tiny=(--domain car-flag --warmup-episodes 1 --iterations 1 --updates-per-step 0.02 --eval-episodes 2 --batch 4)
-for run in "cosil lstm" "sac lstm" "td3 lstm" "dagger gru" "sac none" "td3 none"; do
+for run in "cosil lstm" "sac lstm" "td3 lstm" "dagger gru" "sac none" "td3 none" "bc+sac lstm" "bc2sac gru" "adv-off lstm"; do
   set -- $run
   out="$dir/$1-$2"
   "$cosil" train "${tiny[@]}" --method "$1" --memory "$2" --out "$out" >/dev/null
@@ -31,6 +31,16 @@ expect_refusal() {  # expect_refusal TEXT command...
 expect_refusal "--method = 'sacc'" "$cosil" train "${tiny[@]}" --method sacc --out "$dir/x"
 expect_refusal "--memory = 'lstn'" "$cosil" train "${tiny[@]}" --memory lstn --out "$dir/x"
 expect_refusal "supports continuous actions only" "$cosil" train --domain minigrid-memory --method td3 --out "$dir/x"
+expect_refusal "--bc-weight = 1.5" "$cosil" train "${tiny[@]}" --method bc+sac --bc-weight 1.5 --out "$dir/x"
+expect_refusal "--bc-fraction = -0.1" "$cosil" train "${tiny[@]}" --method bc2sac --bc-fraction -0.1 --out "$dir/x"
+expect_refusal "--advisor-alpha = -1" "$cosil" train "${tiny[@]}" --method adv-off --advisor-alpha -1 --out "$dir/x"
+expect_refusal "--divergence-form = reference" "$cosil" train "${tiny[@]}" --method sac --divergence-form reference --out "$dir/x"
+expect_refusal "--divergence-form = 'tanh'" "$cosil" train "${tiny[@]}" --divergence-form tanh --out "$dir/x"
+"$cosil" train "${tiny[@]}" --method cosil --divergence-form reference --out "$dir/reference" >/dev/null
+grep -q "^divergence_form=reference$" "$dir/reference/run.cfg" || fail "run.cfg does not record divergence_form=reference"
+"$cosil" eval --run "$dir/reference" --episodes 2 >/dev/null || fail "cosil eval of the reference form"
+echo "ok: COSIL in the released code's form trains, records divergence_form and evaluates"
+passed=$((passed + 1))
 cp -r "$dir/cosil-lstm" "$dir/bad"
 echo "colour=blue" >> "$dir/bad/run.cfg"
 expect_refusal "unknown key 'colour'" "$cosil" eval --run "$dir/bad"

@@ -1,6 +1,7 @@
 // One full update against PyTorch (tools/make_update_fixtures.py): losses, the α statistic and every parameter
-// of every network after the update, for COSIL (cross-entropy, KL, total variation; squared distance; Markovian),
-// recurrent SAC and SAC-D, recurrent and Markovian TD3, and DAgger (discrete and continuous).
+// of every network after the update, for COSIL (cross-entropy, KL, total variation; squared distance, also in the
+// released code's form; Markovian), recurrent SAC and SAC-D, recurrent and Markovian TD3, DAgger, and BC+SAC,
+// BC2SAC (its BC phase) and ADV-Off (discrete and continuous).
 #include <catch2/catch.hpp>
 
 #include "cosil/learner/dagger.hpp"
@@ -24,6 +25,8 @@ LearnerConfig tiny_config(bool cosil) {
   c.observation_embedding = 3;
   c.action_embedding = 2;
   c.critic_shortcut = 3;
+  c.bc_weight = 0.3;  // the generator's BC_WEIGHT, ADVISOR_ALPHA
+  c.advisor_alpha = 2.0;
   return c;
 }
 
@@ -87,11 +90,14 @@ double tolerance() {
 }
 
 template <class Agent, class S = typename Agent::Scalar>
-void check_update(const std::string& name) {
+void check_update(const std::string& name, DivergenceForm form = DivergenceForm::paper) {
   constexpr bool discrete = Agent::discrete;
   const test::Fixture fx(name);
-  Agent agent(ObservationShape{2, {}}, tiny_config(Agent::is_cosil), 0);
+  LearnerConfig config = tiny_config(Agent::is_cosil);
+  config.divergence_form = form;
+  Agent agent(ObservationShape{2, {}}, config, 0);
   load(agent.actor_parameters(), fx, "before");
+  load(agent.auxiliary_parameters(), fx, "before");
   load(agent.critic_parameters(), fx, "before");
   load(agent.target_parameters(), fx, "before", "critic_target", "critic");
   agent.set_alpha(std::exp(fx["before.log_alpha"](0, 0)));
@@ -106,7 +112,14 @@ void check_update(const std::string& name) {
   if constexpr (Agent::is_cosil) CHECK(stats["divergence"] == Approx(fx["statistic"](0, 0)).epsilon(tol));
   else CHECK(-stats["entropy"] == Approx(fx["statistic"](0, 0)).epsilon(tol));
   CHECK(std::log(agent.alpha()) == Approx(fx["after.log_alpha"](0, 0)).epsilon(tol));
+  if constexpr (Agent::is_hybrid) CHECK(stats["imitation"] == Approx(fx["imitation"](0, 0)).epsilon(tol));
+  if constexpr (Agent::has_auxiliary_head) {
+    CHECK(stats["auxiliary_imitation"] == Approx(fx["auxiliary_imitation"](0, 0)).epsilon(tol));
+    CHECK(stats["advisor_weight"] == Approx(fx["advisor_weight"](0, 0)).epsilon(tol));
+    REQUIRE(agent.auxiliary_parameters().size() == 6);
+  }
   compare(agent.actor_parameters(), fx, tol);
+  compare(agent.auxiliary_parameters(), fx, tol);
   compare(agent.critic_parameters(), fx, tol);
   compare(agent.target_parameters(), fx, tol);
 }
@@ -195,4 +208,31 @@ TEST_CASE("one DAgger update matches PyTorch (discrete and continuous)", "[learn
   check_dagger<Dagger<CrossEntropy, Discrete<3>, memory::Lstm<4>, float>>("update_dagger_discrete");
   check_dagger<Dagger<SquaredDistance, Box<1>, memory::Lstm<4>, double>>("update_dagger_continuous");
   check_dagger<Dagger<SquaredDistance, Box<1>, memory::Lstm<4>, float>>("update_dagger_continuous");
+}
+
+TEST_CASE("one continuous COSIL update in the released code's form matches PyTorch", "[learner][fixture][reference]") {
+  // +α·D in the critic target and D on the pre-tanh mean (docs/algorithms.md §2.3)
+  check_update<Learner<SquaredDistance, Box<1>, memory::Lstm<4>, double>>("update_cosil_continuous_reference", DivergenceForm::reference);
+  check_update<Learner<SquaredDistance, Box<1>, memory::Lstm<4>, float>>("update_cosil_continuous_reference", DivergenceForm::reference);
+}
+
+TEST_CASE("one BC+SAC update matches PyTorch (discrete and continuous)", "[learner][fixture][hybrid]") {
+  check_update<Learner<BcPlusSac<CrossEntropy>, Discrete<3>, memory::Lstm<4>, double>>("update_bc_sac_discrete");
+  check_update<Learner<BcPlusSac<CrossEntropy>, Discrete<3>, memory::Lstm<4>, float>>("update_bc_sac_discrete");
+  check_update<Learner<BcPlusSac<SquaredDistance>, Box<1>, memory::Lstm<4>, double>>("update_bc_sac_continuous");
+  check_update<Learner<BcPlusSac<SquaredDistance>, Box<1>, memory::Lstm<4>, float>>("update_bc_sac_continuous");
+}
+
+TEST_CASE("one BC2SAC update in its BC phase matches PyTorch: pure BC actor, SAC critic, alpha frozen", "[learner][fixture][hybrid]") {
+  check_update<Learner<BcThenSac<CrossEntropy>, Discrete<3>, memory::Lstm<4>, double>>("update_bc2sac_discrete");
+  check_update<Learner<BcThenSac<CrossEntropy>, Discrete<3>, memory::Lstm<4>, float>>("update_bc2sac_discrete");
+  check_update<Learner<BcThenSac<SquaredDistance>, Box<1>, memory::Lstm<4>, double>>("update_bc2sac_continuous");
+  check_update<Learner<BcThenSac<SquaredDistance>, Box<1>, memory::Lstm<4>, float>>("update_bc2sac_continuous");
+}
+
+TEST_CASE("one ADV-Off update matches PyTorch, auxiliary head included (discrete and continuous)", "[learner][fixture][hybrid]") {
+  check_update<Learner<Advisor<CrossEntropy>, Discrete<3>, memory::Lstm<4>, double>>("update_adv_off_discrete");
+  check_update<Learner<Advisor<CrossEntropy>, Discrete<3>, memory::Lstm<4>, float>>("update_adv_off_discrete");
+  check_update<Learner<Advisor<SquaredDistance>, Box<1>, memory::Lstm<4>, double>>("update_adv_off_continuous");
+  check_update<Learner<Advisor<SquaredDistance>, Box<1>, memory::Lstm<4>, float>>("update_adv_off_continuous");
 }

@@ -2,6 +2,7 @@
 // §4.1), validated when a learner is built: a bad value names itself in the error.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -14,6 +15,16 @@ namespace cosil {
 /// How α is set (docs/algorithms.md §1.6, §2.4).
 enum class AlphaMode { adaptive, fixed, linear_decay, exponential_decay };
 
+/// Continuous COSIL's soft value (docs/algorithms.md §2.3, [D2]): the paper's −α·D with D on tanh(m), or the released
+/// code's +α·D in the critic target with D on the pre-tanh mean m, kept to measure what the paper's figures
+/// depended on.
+enum class DivergenceForm { paper, reference };
+
+inline const char* to_string(DivergenceForm f) { return f == DivergenceForm::paper ? "paper" : "reference"; }
+inline constexpr std::array<DivergenceForm, 2> all_values(DivergenceForm) {
+  return {DivergenceForm::paper, DivergenceForm::reference};
+}
+
 inline const char* to_string(AlphaMode m) {
   switch (m) {
     case AlphaMode::adaptive: return "adaptive";
@@ -22,6 +33,9 @@ inline const char* to_string(AlphaMode m) {
     case AlphaMode::exponential_decay: return "exponential";
   }
   return "?";
+}
+inline constexpr std::array<AlphaMode, 4> all_values(AlphaMode) {
+  return {AlphaMode::adaptive, AlphaMode::fixed, AlphaMode::linear_decay, AlphaMode::exponential_decay};
 }
 
 struct LearnerConfig {
@@ -47,6 +61,12 @@ struct LearnerConfig {
   double target_noise = 0.2;       ///< σ of the target-policy smoothing noise
   double target_noise_clip = 0.5;  ///< the smoothing noise is clipped to ±this
   int policy_delay = 1;            ///< actor and target steps every this many critic steps (1: the reference)
+  // continuous COSIL (§2.3, [D2])
+  DivergenceForm divergence_form = DivergenceForm::paper;
+  // the imitation + RL hybrids (§2.9–§2.11)
+  double bc_weight = 0.5;       ///< BC+SAC: w_BC in [0, 1]
+  double bc_fraction = 0.1;     ///< BC2SAC: p_BC in [0, 1], the share of the step budget spent on pure BC
+  double advisor_alpha = 20.0;  ///< ADV-Off: α_adv >= 0 of the weight exp(−α_adv·d_aux) [D7]
 
   void validate() const {
     require(std::isfinite(gamma) && gamma >= 0 && gamma <= 1, "gamma", gamma, "must be in [0, 1]");
@@ -69,6 +89,9 @@ struct LearnerConfig {
     require(std::isfinite(target_noise) && target_noise >= 0, "target_noise", target_noise, "must be >= 0");
     require(std::isfinite(target_noise_clip) && target_noise_clip >= 0, "target_noise_clip", target_noise_clip, "must be >= 0");
     require(policy_delay >= 1, "policy_delay", policy_delay, "must be >= 1");
+    require(std::isfinite(bc_weight) && bc_weight >= 0 && bc_weight <= 1, "bc_weight", bc_weight, "must be in [0, 1]");
+    require(std::isfinite(bc_fraction) && bc_fraction >= 0 && bc_fraction <= 1, "bc_fraction", bc_fraction, "must be in [0, 1]");
+    require(std::isfinite(advisor_alpha) && advisor_alpha >= 0, "advisor_alpha", advisor_alpha, "must be >= 0");
   }
 };
 
@@ -98,6 +121,10 @@ void visit_fields(C& c, V&& v) {
   v("target_noise", c.target_noise, "TD3: sigma of the target-policy smoothing noise");
   v("target_noise_clip", c.target_noise_clip, "TD3: clip of the smoothing noise");
   v("policy_delay", c.policy_delay, "TD3: actor and target steps every this many critic steps");
+  v("divergence_form", c.divergence_form, "continuous COSIL: paper (-alpha D on tanh(m)) | reference (+alpha D on the pre-tanh mean)");
+  v("bc_weight", c.bc_weight, "BC+SAC: weight w_BC in [0, 1] of the imitation loss");
+  v("bc_fraction", c.bc_fraction, "BC2SAC: share p_BC in [0, 1] of the step budget spent on pure BC");
+  v("advisor_alpha", c.advisor_alpha, "ADV-Off: alpha_adv >= 0 of the ADVISOR weight exp(-alpha_adv d_aux)");
 }
 
 }  // namespace cosil

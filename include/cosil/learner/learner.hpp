@@ -1,8 +1,10 @@
-// cosil/learner/learner.hpp — Learner<Divergence, ActionSpace, Memory>: COSIL and recurrent SAC.
+// cosil/learner/learner.hpp — Learner<Divergence, ActionSpace, Memory>: COSIL, recurrent SAC, and the imitation +
+// RL hybrids BC+SAC, BC2SAC and ADV-Off.
 //
 //   using Cosil = cosil::Learner<cosil::SquaredDistance, cosil::Box<1>, cosil::memory::Lstm<128>>;   // continuous
 //   using CosilD = cosil::Learner<cosil::CrossEntropy, cosil::Discrete<3>, cosil::memory::Lstm<128>>; // discrete
 //   using Sac = cosil::Learner<cosil::Entropy, cosil::Box<1>, cosil::memory::Gru<128>>;              // plain SAC
+//   using AdvOff = cosil::Learner<cosil::Advisor<cosil::CrossEntropy>, cosil::Discrete<3>>;          // ADV-Off
 //
 // One update (docs/algorithms.md §1.5), on a batch of B whole episodes (cosil/replay/batch.hpp):
 //   1. one actor pass over every observation slot: π_k and R_k (the divergence D(μ_k, π_k), or log π for SAC);
@@ -15,7 +17,9 @@
 //      only ∂Q/∂a is computed), one Adam step over the actor;
 //   5. Polyak averaging of the target critic, φ̄ ← (1 − τ)φ̄ + τφ;
 //   6. α step on the detached statistic ⟨R_t⟩ of step 1: COSIL L(ℓ_α) = e^ℓ(D̄ − ⟨D⟩), SAC e^ℓ(⟨H⟩ − H̄) [D3].
-// COSIL has no entropy term: the divergence replaces it (§2.2, §2.3).
+// COSIL has no entropy term: the divergence replaces it (§2.2, §2.3). The hybrids (cosil/divergence/hybrid.hpp)
+// keep SAC's entropy as R and add the imitation loss d_t = D(μ_t, π_t) to the actor loss of step 4, per step
+// L_t = c_t·ℓ^RL_t + w_t·d_t (+ d_aux,t), ℓ^RL_t = E_π[−min_i Q_i(h_t, ·)] + α·R_t (§2.9–§2.11).
 #pragma once
 
 #include <algorithm>
@@ -27,6 +31,7 @@
 #include "cosil/core/rng.hpp"
 #include "cosil/core/spaces.hpp"
 #include "cosil/divergence/divergence.hpp"
+#include "cosil/divergence/hybrid.hpp"
 #include "cosil/learner/acting.hpp"
 #include "cosil/learner/agent.hpp"
 #include "cosil/learner/config.hpp"
@@ -45,11 +50,37 @@ constexpr bool divergence_fits() {
   if constexpr (std::is_same_v<D, Entropy>) return true;
   else return D::discrete == Discrete;
 }
+
+/// The imitation divergence of a hybrid (BcPlusSac<D> → D); the divergence itself otherwise.
+template <class D>
+struct imitation_of {
+  using type = D;
+};
+template <class D>
+  requires requires { typename D::Imitation; }
+struct imitation_of<D> {
+  using type = typename D::Imitation;
+};
+
+/// Each method's progress.csv columns, in its update's order.
+template <Hybrid H, bool Cosil>
+constexpr auto soft_statistic_names() {
+  if constexpr (H == Hybrid::none)
+    return std::array<const char*, 4>{"alpha", Cosil ? "divergence" : "entropy", "critic_loss", "actor_loss"};
+  else if constexpr (H == Hybrid::bc_plus_sac)
+    return std::array<const char*, 5>{"alpha", "entropy", "critic_loss", "actor_loss", "imitation"};
+  else if constexpr (H == Hybrid::bc_then_sac)
+    return std::array<const char*, 6>{"alpha", "entropy", "critic_loss", "actor_loss", "imitation", "bc_weight"};
+  else
+    return std::array<const char*, 7>{"alpha",     "entropy", "critic_loss", "actor_loss", "imitation", "auxiliary_imitation",
+                                      "advisor_weight"};
+}
 }  // namespace detail
 
 /// The soft actor-critic family with a divergence policy (docs/algorithms.md §2.2–§2.6).
 /// @tparam DivergenceT   the regulariser R: CrossEntropy / Kl / TotalVariation (discrete COSIL),
-///                       SquaredDistance (continuous COSIL) or Entropy (plain SAC, SAC-D)
+///                       SquaredDistance (continuous COSIL) or Entropy (plain SAC, SAC-D); or a hybrid with its
+///                       imitation divergence: BcPlusSac<D>, BcThenSac<D>, Advisor<D> (cosil/divergence/hybrid.hpp)
 /// @tparam ActionSpaceT  Discrete<N> or Box<D>; default Box<1>
 /// @tparam MemoryT       memory::Lstm<H> (default, H = 128), memory::Gru<H>, or memory::None (Markovian, §2.12)
 /// @tparam S             float (default; the hot path) or double (gradient checks, references)
@@ -64,16 +95,24 @@ class Learner {
   using Scalar = S;
   static constexpr bool discrete = ActionSpaceT::is_discrete;
   static constexpr int action_dim = ActionSpaceT::size;
-  static constexpr bool is_cosil = DivergenceT::uses_expert;
+  static constexpr Hybrid hybrid = hybrid_of<DivergenceT>();
+  static constexpr bool is_hybrid = hybrid != Hybrid::none;
+  /// R of the critic target and the α rule: the divergence for COSIL, the entropy for SAC and the hybrids.
+  using Regulariser = std::conditional_t<is_hybrid, Entropy, DivergenceT>;
+  /// The hybrids' imitation loss d_t (the divergence itself otherwise, unused).
+  using Imitation = typename detail::imitation_of<DivergenceT>::type;
+  static constexpr bool is_cosil = !is_hybrid && DivergenceT::uses_expert;
+  static constexpr bool has_auxiliary_head = hybrid == Hybrid::advisor;
   // The Agent concept (cosil/learner/agent.hpp)
-  static constexpr const char* method = is_cosil ? "cosil" : "sac";
+  static constexpr const char* method = is_hybrid ? DivergenceT::name : is_cosil ? "cosil" : "sac";
   static constexpr bool needs_expert = DivergenceT::uses_expert;
   static constexpr Sampling sampling = MemoryT::markovian ? Sampling::transitions : Sampling::episodes;
   static constexpr Exploration exploration = Exploration::stochastic_policy;
   /// critic_loss Σ_i ⟨(Q_i − y)²⟩; actor_loss L_π; alpha after the update; the α statistic, ⟨D⟩ for COSIL
-  /// ("divergence") or the entropy ⟨H⟩ = −⟨log π⟩ for SAC ("entropy").
-  static constexpr std::array<const char*, 4> statistic_names{"alpha", is_cosil ? "divergence" : "entropy", "critic_loss",
-                                                               "actor_loss"};
+  /// ("divergence") or the entropy ⟨H⟩ = −⟨log π⟩ for SAC and the hybrids ("entropy"). The hybrids add the
+  /// imitation loss ⟨d_t⟩ ("imitation"); BC2SAC its weight (1 in the BC phase, then 0); ADV-Off the auxiliary
+  /// head's ⟨d_aux,t⟩ and the mean ADVISOR weight ⟨w_t⟩.
+  static constexpr auto statistic_names = detail::soft_statistic_names<hybrid, is_cosil>();
   static_assert(detail::divergence_fits<DivergenceT, discrete>(),
                 "this divergence is for the other kind of action space (CrossEntropy/Kl/TotalVariation: Discrete; "
                 "SquaredDistance: Box)");
@@ -83,15 +122,30 @@ class Learner {
   Learner(const ObservationShape& shape, const LearnerConfig& config, std::uint64_t seed)
       : config_(validated_for<MemoryT>(config)), shape_(shape), rng_(seed) {
     require(shape.size >= 1, "observation size", shape.size, "must be >= 1");
+    require(config_.divergence_form == DivergenceForm::paper || (is_cosil && !discrete), "divergence_form",
+            to_string(config_.divergence_form), "the released code's form exists for continuous COSIL only (§2.3)");
     Rng init(seed ^ 0x5eedULL);
-    actor_ = Actor<S, Rnn>(shape, action_dim, discrete ? action_dim : 2 * action_dim, config_, init);
+    const int outputs = discrete ? action_dim : 2 * action_dim;
+    actor_ = Actor<S, Rnn>(shape, action_dim, outputs, config_, init);
     critic_ = Critic<S, Rnn>(shape, action_dim, discrete, config_, init);
     target_ = critic_;  // an exact copy at construction (§3.4)
     actor_params_ = nn::parameters_of<S>(actor_, "actor");
     critic_params_ = nn::parameters_of<S>(critic_, "critic");
     target_params_ = nn::parameters_of<S>(target_, "critic_target");
     log_alpha_ = nn::Parameter<S>("log_alpha", 1, 1);
-    actor_adam_ = nn::Adam<S>(actor_params_, {config_.actor_lr});
+    nn::ParameterList<S> actor_step = actor_params_;
+    if constexpr (has_auxiliary_head) {
+      // π_aux: the main head's shape, on the same input [h_k, shortcut(o_k)] (§2.11); trained with the actor's
+      // Adam, not part of the deployed policy
+      auxiliary_ = nn::Mlp<S>(actor_.head_width(), {config_.mlp_hidden, config_.mlp_hidden}, outputs);
+      nn::init_fan_in(auxiliary_.layer(0), init);
+      nn::init_fan_in(auxiliary_.layer(1), init);
+      nn::init_uniform(auxiliary_.layer(2), 1e-3, init);
+      auxiliary_params_ = nn::parameters_of<S>(auxiliary_, "actor_auxiliary");
+      actor_step.insert(actor_step.end(), auxiliary_params_.begin(), auxiliary_params_.end());
+    }
+    bc_phase_ = hybrid == Hybrid::bc_then_sac && config_.bc_fraction > 0;
+    actor_adam_ = nn::Adam<S>(actor_step, {config_.actor_lr});
     critic_adam_ = nn::Adam<S>(critic_params_, {config_.critic_lr});
     alpha_adam_ = nn::Adam<S>({{"log_alpha", &log_alpha_}}, {config_.alpha_lr});
     alpha_ = initial_alpha();
@@ -115,6 +169,11 @@ class Learner {
   const nn::ParameterList<S>& actor_parameters() const { return actor_params_; }
   const nn::ParameterList<S>& critic_parameters() const { return critic_params_; }
   const nn::ParameterList<S>& target_parameters() const { return target_params_; }
+  /// ADV-Off's auxiliary imitation head (empty for the other methods).
+  const nn::ParameterList<S>& auxiliary_parameters() const { return auxiliary_params_; }
+  /// BC2SAC: true during the pure-BC phase; the environment step count at which it ended (−1 before).
+  bool imitation_phase() const { return bc_phase_; }
+  long imitation_phase_ended_at() const { return bc_phase_end_; }
 
   /// Sizes every workspace for batches of up to `observation_slots` columns (B·(L_max + 1)), so that no
   /// update allocates afterwards.
@@ -122,7 +181,13 @@ class Learner {
 
   /// The α schedules of §2.4 (fixed, linear, exponential), refreshed once per collected episode with
   /// n = environment steps so far and N_total = the run's budget. No effect in adaptive mode.
+  /// BC2SAC's weight switches here too, once: w_BC = 1 while n < p_BC·N_total, then 0 for good (§2.10).
   void set_progress(long env_steps, long total_steps) {
+    if constexpr (hybrid == Hybrid::bc_then_sac)
+      if (bc_phase_ && !(static_cast<double>(env_steps) < config_.bc_fraction * static_cast<double>(total_steps))) {
+        bc_phase_ = false;
+        bc_phase_end_ = env_steps;
+      }
     const double n = static_cast<double>(env_steps), last = static_cast<double>(std::max(2L, total_steps) - 1);
     const double a0 = config_.alpha_start;
     switch (config_.alpha_mode) {
@@ -165,6 +230,7 @@ class Learner {
     policy_forward(n1, cap, noise);
     nn::reserve_cols(regulariser_, 1, cap);
     for (int k = 0; k < n1; ++k) regulariser_(0, k) = regulariser_at(b, k);
+    if constexpr (is_hybrid) imitation_terms(b, n1, n0, cap);
 
     // 2. critic target with the target critic at the next observations (columns B … n1 − 1) [D1]
     target_.forward_history(b.layout, prev, obs, target_ws_);
@@ -183,7 +249,8 @@ class Learner {
         S v;
         if constexpr (discrete) v = (categorical_.probs.col(k).array() * q1.col(c).array().min(q2.col(c).array())).sum();
         else v = std::min(q1(0, c), q2(0, c));
-        v -= alpha * regulariser_(0, k);
+        // the paper's soft value −α·D [D2]; the released code's continuous COSIL adds +α·D (§2.3)
+        v += reference_form() ? alpha * regulariser_(0, k) : -alpha * regulariser_(0, k);
         y_(0, c) = b.rewards(0, c) + static_cast<S>(config_.gamma) * (S(1) - b.terminals(0, c)) * v;
       }
     }
@@ -219,7 +286,15 @@ class Learner {
     critic_.forward_heads(obs, b.now, &policy_actions_, critic_ws_);
     const double actor_loss = actor_gradient(b, n1, n0, cap, alpha, inv_n);
     nn::zero_grad(actor_params_);
-    actor_.backward(b.layout, prev, obs, actor_ws_);
+    if constexpr (has_auxiliary_head) {
+      nn::zero_grad(auxiliary_params_);
+      // the auxiliary head's d_aux gradient joins the main head's at their shared input (§2.11)
+      actor_.backward(b.layout, prev, obs, actor_ws_, [&](const nn::ConstRef<S>& x, nn::MutRef<S>& dx) {
+        auxiliary_.backward(x, auxiliary_ws_, auxiliary_d_out_.leftCols(n1), &dx, true, /*accumulate_input=*/true);
+      });
+    } else {
+      actor_.backward(b.layout, prev, obs, actor_ws_);
+    }
     actor_adam_.step();
 
     // 5. Polyak averaging of the target critic
@@ -229,7 +304,8 @@ class Learner {
     double stat = 0;
     for (int c = 0; c < n0; ++c) stat += regulariser_(0, b.now[static_cast<std::size_t>(c)]);
     stat /= n0;
-    if (config_.alpha_mode == AlphaMode::adaptive) {
+    // (BC2SAC: α is frozen during the BC phase, §2.10)
+    if (config_.alpha_mode == AlphaMode::adaptive && !bc_phase_) {
       const double gap = is_cosil ? config_.target_divergence - stat : -stat - target_entropy_;
       log_alpha_.grad(0, 0) = static_cast<S>(std::exp(static_cast<double>(log_alpha_.value(0, 0))) * gap);
       alpha_adam_.step();
@@ -241,6 +317,14 @@ class Learner {
     stats.add(statistic_names[1], is_cosil ? stat : -stat);  // SAC reports the entropy ⟨H⟩ = −⟨log π⟩
     stats.add("critic_loss", critic_loss);
     stats.add("actor_loss", actor_loss);
+    if constexpr (is_hybrid) {
+      stats.add("imitation", mean_over(imitation_, n0));
+      if constexpr (hybrid == Hybrid::bc_then_sac) stats.add("bc_weight", bc_phase_ ? 1.0 : 0.0);
+      if constexpr (has_auxiliary_head) {
+        stats.add("auxiliary_imitation", mean_over(auxiliary_imitation_, n0));
+        stats.add("advisor_weight", mean_over(imitation_weight_, n0));
+      }
+    }
     return stats;
   }
 
@@ -280,6 +364,7 @@ class Learner {
     nn::ParameterList<S> all = actor_params_;
     all.insert(all.end(), critic_params_.begin(), critic_params_.end());
     all.insert(all.end(), target_params_.begin(), target_params_.end());
+    all.insert(all.end(), auxiliary_params_.begin(), auxiliary_params_.end());
     all.push_back({"log_alpha", const_cast<nn::Parameter<S>*>(&log_alpha_)});
     return all;
   }
@@ -299,24 +384,91 @@ class Learner {
         gaussian_.sample_noise(action_dim, n1, rng_);
       }
       gaussian_.forward(out.topRows(action_dim), out.bottomRows(action_dim));
+      if (reference_form()) {
+        nn::reserve_cols(mean_, action_dim, cap);
+        mean_.leftCols(n1) = out.topRows(action_dim);
+      }
     }
+  }
+
+  /// True for continuous COSIL in the released code's form (§2.3): D on the pre-tanh mean, +α·D in the target.
+  bool reference_form() const {
+    if constexpr (is_cosil && !discrete) return config_.divergence_form == DivergenceForm::reference;
+    else return false;
   }
 
   S regulariser_at(const EpisodeBatch<S>& b, int k) const {
     if constexpr (discrete) {
-      const int expert = DivergenceT::uses_expert ? b.expert_index[static_cast<std::size_t>(k)] : 0;
-      return DivergenceT::template value<S>(categorical_.probs.col(k), categorical_.log_probs.col(k), expert);
+      const int expert = Regulariser::uses_expert ? b.expert_index[static_cast<std::size_t>(k)] : 0;
+      return Regulariser::template value<S>(categorical_.probs.col(k), categorical_.log_probs.col(k), expert);
     } else {
-      return DivergenceT::template value<S>(gaussian_.deterministic.col(k), gaussian_.log_prob(0, k), b.expert_actions.col(k));
+      // the reference form measures the distance of the pre-tanh mean m itself to μ
+      const auto& action = reference_form() ? mean_ : gaussian_.deterministic;
+      return Regulariser::template value<S>(action.col(k), gaussian_.log_prob(0, k), b.expert_actions.col(k));
     }
   }
 
-  /// Fills actor_ws_.d_out with ∂L_π/∂(head outputs) and returns L_π.
+  /// The hybrids' per-transition imitation terms (column c = transition, k = its observation slot): d_t =
+  /// D(μ_t, π_t); for ADV-Off also the auxiliary head's d_aux,t = D(μ_t, π_aux,t) and the ADVISOR weight
+  /// w_t = exp(−α_adv·d_aux,t), detached (§2.11 [D7]). `imitation_weight_` holds the imitation coefficient w_t of
+  /// each step's actor loss (BC+SAC w_BC, BC2SAC 1 or 0).
+  void imitation_terms(const EpisodeBatch<S>& b, int n1, int n0, int cap) {
+    nn::reserve_cols(imitation_, 1, cap);
+    nn::reserve_cols(imitation_weight_, 1, cap);
+    if constexpr (has_auxiliary_head) {
+      auxiliary_.forward(actor_ws_.head_input.leftCols(n1), auxiliary_ws_);
+      const auto out = auxiliary_.output(auxiliary_ws_);
+      nn::reserve_cols(auxiliary_imitation_, 1, cap);
+      if constexpr (discrete) auxiliary_categorical_.forward(out);
+      else nn::reserve_cols(auxiliary_action_, action_dim, cap);
+      for (int c = 0; c < n0; ++c) {
+        const int k = b.now[static_cast<std::size_t>(c)];
+        S d;
+        if constexpr (discrete) {
+          d = Imitation::template value<S>(auxiliary_categorical_.probs.col(k), auxiliary_categorical_.log_probs.col(k),
+                                           b.expert_index[static_cast<std::size_t>(k)]);
+        } else {
+          auxiliary_action_.col(k) = out.col(k).head(action_dim).array().tanh();  // its deterministic action [D7]
+          d = Imitation::template value<S>(auxiliary_action_.col(k), S(0), b.expert_actions.col(k));
+        }
+        auxiliary_imitation_(0, c) = d;
+        imitation_weight_(0, c) = std::exp(-static_cast<S>(config_.advisor_alpha) * d);
+      }
+    } else {
+      const S w = hybrid == Hybrid::bc_plus_sac ? static_cast<S>(config_.bc_weight) : (bc_phase_ ? S(1) : S(0));
+      imitation_weight_.leftCols(n0).setConstant(w);
+    }
+    for (int c = 0; c < n0; ++c) {
+      const int k = b.now[static_cast<std::size_t>(c)];
+      if constexpr (discrete)
+        imitation_(0, c) = Imitation::template value<S>(categorical_.probs.col(k), categorical_.log_probs.col(k),
+                                                        b.expert_index[static_cast<std::size_t>(k)]);
+      else
+        imitation_(0, c) = Imitation::template value<S>(gaussian_.deterministic.col(k), gaussian_.log_prob(0, k), b.expert_actions.col(k));
+    }
+  }
+
+  static double mean_over(const nn::Matrix<S>& row, int n) {
+    double sum = 0;
+    for (int c = 0; c < n; ++c) sum += static_cast<double>(row(0, c));
+    return sum / n;
+  }
+
+  /// Fills actor_ws_.d_out (and, for ADV-Off, auxiliary_d_out_) with ∂L_π/∂(head outputs) and returns L_π.
+  /// Per transition L_t = c_t·(E_π[−min_i Q_i(h_t, ·)] + α·R_t) + w_t·d_t + d_aux,t with c_t = 1 − w_t for the
+  /// hybrids and c_t = 1, w_t = 0 for COSIL and SAC.
   double actor_gradient(const EpisodeBatch<S>& b, int n1, int n0, int cap, S alpha, S inv_n) {
     const int outputs = actor_.outputs();
     nn::reserve_cols(actor_ws_.d_out, outputs, cap);
     double loss = 0;
     const auto q1 = critic_.q_output(critic_ws_, 0), q2 = critic_.q_output(critic_ws_, 1);
+    auto rl_weight = [&](int c) { return is_hybrid ? S(1) - imitation_weight_(0, c) : S(1); };
+    auto imitation_loss = [&](int c) {
+      double l = 0;
+      if constexpr (is_hybrid) l += static_cast<double>(imitation_weight_(0, c) * imitation_(0, c));
+      if constexpr (has_auxiliary_head) l += static_cast<double>(auxiliary_imitation_(0, c));
+      return l;
+    };
     if constexpr (discrete) {
       nn::reserve_cols(d_probs_, action_dim, cap);
       nn::reserve_cols(d_log_probs_, action_dim, cap);
@@ -324,12 +476,17 @@ class Learner {
       d_log_probs_.leftCols(n1).setZero();
       for (int c = 0; c < n0; ++c) {
         const int k = b.now[static_cast<std::size_t>(c)];
+        const S rl = rl_weight(c);
         const auto min_q = q1.col(c).array().min(q2.col(c).array());
-        loss += static_cast<double>(-(categorical_.probs.col(k).array() * min_q).sum() + alpha * regulariser_(0, k));
-        d_probs_.col(k).array() = -inv_n * min_q;
+        loss += static_cast<double>(rl * (-(categorical_.probs.col(k).array() * min_q).sum() + alpha * regulariser_(0, k)));
+        loss += imitation_loss(c);
+        d_probs_.col(k).array() = -inv_n * rl * min_q;
         const int expert = DivergenceT::uses_expert ? b.expert_index[static_cast<std::size_t>(k)] : 0;
-        DivergenceT::template gradient<S>(categorical_.probs.col(k), categorical_.log_probs.col(k), expert, alpha * inv_n,
+        Regulariser::template gradient<S>(categorical_.probs.col(k), categorical_.log_probs.col(k), expert, rl * alpha * inv_n,
                                           d_probs_.col(k), d_log_probs_.col(k));
+        if constexpr (is_hybrid)
+          Imitation::template gradient<S>(categorical_.probs.col(k), categorical_.log_probs.col(k), expert,
+                                          imitation_weight_(0, c) * inv_n, d_probs_.col(k), d_log_probs_.col(k));
       }
       categorical_.backward(d_probs_.leftCols(n1), d_log_probs_.leftCols(n1), actor_ws_.d_out.leftCols(n1));
     } else {
@@ -338,9 +495,11 @@ class Learner {
         critic_ws_.dq[i].leftCols(n0).setZero();
       }
       for (int c = 0; c < n0; ++c) {
+        const S rl = rl_weight(c);
         const int i = q1(0, c) <= q2(0, c) ? 0 : 1;  // ∂ min(Q1, Q2) goes to the smaller head
-        critic_ws_.dq[i](0, c) = -inv_n;
-        loss += static_cast<double>(alpha * regulariser_(0, b.now[static_cast<std::size_t>(c)]) - std::min(q1(0, c), q2(0, c)));
+        critic_ws_.dq[i](0, c) = -inv_n * rl;
+        loss += static_cast<double>(rl * (alpha * regulariser_(0, b.now[static_cast<std::size_t>(c)]) - std::min(q1(0, c), q2(0, c))));
+        loss += imitation_loss(c);
       }
       const auto dA = critic_.action_gradient(critic_ws_, n0);  // ∂L/∂ã at the transition columns
       nn::reserve_cols(d_action_, action_dim, cap);
@@ -349,20 +508,66 @@ class Learner {
       d_action_.leftCols(n1).setZero();
       d_deterministic_.leftCols(n1).setZero();
       d_log_prob_.leftCols(n1).setZero();
+      const bool on_mean = reference_form();
+      if (on_mean) {
+        nn::reserve_cols(d_mean_, action_dim, cap);
+        d_mean_.leftCols(n1).setZero();
+      }
       for (int c = 0; c < n0; ++c) {
         const int k = b.now[static_cast<std::size_t>(c)];
+        const S rl = rl_weight(c);
         d_action_.col(k) = dA.col(c);
         S dlp = 0;
-        DivergenceT::template gradient<S>(gaussian_.deterministic.col(k), gaussian_.log_prob(0, k), b.expert_actions.col(k),
-                                          alpha * inv_n, d_deterministic_.col(k), dlp);
+        if (on_mean)
+          Regulariser::template gradient<S>(mean_.col(k), gaussian_.log_prob(0, k), b.expert_actions.col(k), rl * alpha * inv_n,
+                                            d_mean_.col(k), dlp);
+        else
+          Regulariser::template gradient<S>(gaussian_.deterministic.col(k), gaussian_.log_prob(0, k), b.expert_actions.col(k),
+                                            rl * alpha * inv_n, d_deterministic_.col(k), dlp);
+        if constexpr (is_hybrid)
+          Imitation::template gradient<S>(gaussian_.deterministic.col(k), gaussian_.log_prob(0, k), b.expert_actions.col(k),
+                                          imitation_weight_(0, c) * inv_n, d_deterministic_.col(k), dlp);
         d_log_prob_(0, k) = dlp;
       }
       const auto out = actor_.output(actor_ws_);
       gaussian_.backward(out.topRows(action_dim), out.bottomRows(action_dim), d_action_.leftCols(n1), d_log_prob_.leftCols(n1),
                          d_deterministic_.leftCols(n1), actor_ws_.d_out.topRows(action_dim).leftCols(n1),
                          actor_ws_.d_out.bottomRows(action_dim).leftCols(n1));
+      if (on_mean) actor_ws_.d_out.topRows(action_dim).leftCols(n1) += d_mean_.leftCols(n1);
     }
+    if constexpr (has_auxiliary_head) auxiliary_gradient(b, n1, n0, cap, inv_n);
     return loss / n0;
+  }
+
+  /// ∂⟨d_aux⟩/∂(auxiliary head outputs): the discrete head's logits, or the continuous head's mean through
+  /// tanh (its log-std rows get none, as the main head's under the squared distance).
+  void auxiliary_gradient(const EpisodeBatch<S>& b, int n1, int n0, int cap, S inv_n) {
+    nn::reserve_cols(auxiliary_d_out_, auxiliary_.out(), cap);
+    auxiliary_d_out_.leftCols(n1).setZero();
+    if constexpr (discrete) {
+      nn::reserve_cols(auxiliary_d_probs_, action_dim, cap);
+      nn::reserve_cols(auxiliary_d_log_probs_, action_dim, cap);
+      auxiliary_d_probs_.leftCols(n1).setZero();
+      auxiliary_d_log_probs_.leftCols(n1).setZero();
+      for (int c = 0; c < n0; ++c) {
+        const int k = b.now[static_cast<std::size_t>(c)];
+        Imitation::template gradient<S>(auxiliary_categorical_.probs.col(k), auxiliary_categorical_.log_probs.col(k),
+                                        b.expert_index[static_cast<std::size_t>(k)], inv_n, auxiliary_d_probs_.col(k),
+                                        auxiliary_d_log_probs_.col(k));
+      }
+      auxiliary_categorical_.backward(auxiliary_d_probs_.leftCols(n1), auxiliary_d_log_probs_.leftCols(n1),
+                                      auxiliary_d_out_.leftCols(n1));
+    } else {
+      nn::reserve_cols(d_deterministic_, action_dim, cap);  // reused: the main head's backward has consumed it
+      for (int c = 0; c < n0; ++c) {
+        const int k = b.now[static_cast<std::size_t>(c)];
+        d_deterministic_.col(k).setZero();
+        S unused = 0;
+        Imitation::template gradient<S>(auxiliary_action_.col(k), S(0), b.expert_actions.col(k), inv_n, d_deterministic_.col(k), unused);
+        auxiliary_d_out_.col(k).head(action_dim) =
+            d_deterministic_.col(k).array() * (S(1) - auxiliary_action_.col(k).array().square());
+      }
+    }
   }
 
   LearnerConfig config_;
@@ -374,6 +579,8 @@ class Learner {
   nn::Parameter<S> log_alpha_;
   nn::Adam<S> actor_adam_, critic_adam_, alpha_adam_;
   double alpha_ = 1.0, target_entropy_ = 0.0;
+  bool bc_phase_ = false;    // BC2SAC: w_BC = 1
+  long bc_phase_end_ = -1;
   long updates_ = 0;
   int reserved_ = 0;
 
@@ -383,7 +590,15 @@ class Learner {
   nn::SquashedGaussian<S> gaussian_;
   nn::Categorical<S> categorical_;
   nn::Matrix<S> regulariser_, y_, policy_actions_, d_probs_, d_log_probs_, d_action_, d_deterministic_, d_log_prob_;
+  nn::Matrix<S> mean_, d_mean_;  // the pre-tanh mean of the reference form
   std::vector<int> next_cols_;
+  // the hybrids (per transition column): d_t, its coefficient w_t; ADV-Off's auxiliary head and d_aux,t
+  nn::Matrix<S> imitation_, imitation_weight_, auxiliary_imitation_;
+  nn::Mlp<S> auxiliary_;
+  nn::ParameterList<S> auxiliary_params_;
+  nn::MlpWorkspace<S> auxiliary_ws_;
+  nn::Categorical<S> auxiliary_categorical_;
+  nn::Matrix<S> auxiliary_action_, auxiliary_d_out_, auxiliary_d_probs_, auxiliary_d_log_probs_;
 };
 
 }  // namespace cosil

@@ -5,7 +5,8 @@
 //   cosil::with_memory("gru", [&]<class Memory>() { ... });
 //
 // COSIL's divergence follows the action space (docs/algorithms.md §2.1): the cross-entropy for Discrete<N> [D4],
-// the squared distance on tanh(m) for Box<D> [D2]; DAgger imitates with the same divergence.
+// the squared distance on tanh(m) for Box<D> [D2]; DAgger and the hybrids (BC+SAC, BC2SAC, ADV-Off) imitate
+// with the same divergence (§5 item 1).
 #pragma once
 
 #include <array>
@@ -16,6 +17,7 @@
 #include "cosil/core/error.hpp"
 #include "cosil/core/spaces.hpp"
 #include "cosil/divergence/divergence.hpp"
+#include "cosil/divergence/hybrid.hpp"
 #include "cosil/learner/dagger.hpp"
 #include "cosil/learner/learner.hpp"
 #include "cosil/learner/td3.hpp"
@@ -35,7 +37,7 @@ struct MethodInfo {
   bool needs_expert;
 };
 
-inline constexpr std::array<MethodInfo, 4> methods{{
+inline constexpr std::array<MethodInfo, 7> methods{{
     {"cosil", "COSIL: soft actor-critic whose entropy bonus is a divergence to the state expert, alpha tuned to D-bar",
      "2.2, 2.3", true, true, true},
     {"sac", "recurrent SAC (continuous) or SAC-Discrete: the entropy bonus, no expert", "2.5, 2.6", true, true, false},
@@ -43,6 +45,12 @@ inline constexpr std::array<MethodInfo, 4> methods{{
      false},
     {"dagger", "DAgger: behaviour cloning on the learner's own rollouts, labelled online by the state expert", "2.8", true,
      true, true},
+    {"bc+sac", "BC+SAC: SAC(-D) whose actor loss mixes behaviour cloning, w_BC L_BC + (1 - w_BC) L_SAC (--bc-weight)", "2.9",
+     true, true, true},
+    {"bc2sac", "BC2SAC: pure behaviour cloning for the first p_BC of the budget, then SAC(-D) (--bc-fraction)", "2.10", true,
+     true, true},
+    {"adv-off", "ADV-Off: off-policy ADVISOR, imitation weighted per step by an auxiliary imitation head (--advisor-alpha)",
+     "2.11", true, true, true},
 }};
 
 inline std::string method_names() {
@@ -68,9 +76,19 @@ decltype(auto) with_method(std::string_view name, F&& f) {
   using D = imitation_divergence_t<Space>;
   if (name == "sac") return f.template operator()<Learner<Entropy, Space, M>>();
   if (name == "dagger") return f.template operator()<Dagger<D, Space, M>>();
+  if (name == "bc+sac") return f.template operator()<Learner<BcPlusSac<D>, Space, M>>();
+  if (name == "bc2sac") return f.template operator()<Learner<BcThenSac<D>, Space, M>>();
+  if (name == "adv-off") return f.template operator()<Learner<Advisor<D>, Space, M>>();
   if constexpr (!Space::is_discrete)
     if (name == "td3") return f.template operator()<Td3<Space, M>>();
   return f.template operator()<Learner<D, Space, M>>();  // "cosil"
+}
+
+/// A method's own defaults, applied over the domain's (docs/algorithms.md §4.3) and under the user's options:
+/// discrete ADV-Off targets β_H = 0 (the reference README's value; it lets α fall towards 0, leaving the ADVISOR
+/// weight to balance imitation and RL). Unknown names are left to find_method.
+inline void apply_method_defaults(std::string_view method, LearnerConfig& config) {
+  if (method == "adv-off") config.target_entropy_ratio = 0.0;
 }
 
 inline constexpr std::array<std::string_view, 3> memory_names{"lstm", "gru", "none"};

@@ -232,6 +232,8 @@ class Actor {
   }
   History<S, Rnn>& history() { return history_; }
   int outputs() const { return static_cast<int>(mlp_.out()); }
+  /// Rows of the head's input [h_k, shortcut(o_k)].
+  int head_width() const { return history_.hidden() + shortcut_.out(); }
 
   void forward(const nn::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
                ActorWorkspace<S, Rnn>& ws) const {
@@ -245,13 +247,17 @@ class Actor {
   }
   auto output(ActorWorkspace<S, Rnn>& ws) const { return mlp_.output(ws.mlp); }
 
-  /// Parameter gradients from ws.d_out (outputs × N_obs).
+  /// Parameter gradients from ws.d_out (outputs × N_obs). `extra_head(head_input, d_head_input)` may add the
+  /// gradient of an extra head on ws.head_input (ADV-Off's auxiliary imitation head, §2.11) to d_head_input,
+  /// before it flows into the shortcut and the memory.
+  template <class ExtraHead = void (*)(const nn::ConstRef<S>&, nn::MutRef<S>&)>
   void backward(const nn::PackedLayout& layout, const nn::ConstRef<S>& prev_actions, const nn::ConstRef<S>& obs,
-                ActorWorkspace<S, Rnn>& ws) {
+                ActorWorkspace<S, Rnn>& ws, ExtraHead&& extra_head = [](const nn::ConstRef<S>&, nn::MutRef<S>&) {}) {
     const nn::Index n = obs.cols(), H = history_.hidden();
     nn::reserve_cols(ws.d_head_input, H + shortcut_.out(), n);
     nn::MutRef<S> dx = ws.d_head_input.leftCols(n);
     mlp_.backward(ws.head_input.leftCols(n), ws.mlp, ws.d_out.leftCols(n), &dx);
+    extra_head(ws.head_input.leftCols(n), dx);
     shortcut_.backward(obs, ws.shortcut, ws.d_head_input.bottomRows(shortcut_.out()).leftCols(n));
     history_.backward(layout, prev_actions, obs, ws.history, ws.d_head_input.topRows(H).leftCols(n));
   }

@@ -15,6 +15,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "cosil/core/error.hpp"
@@ -35,7 +36,12 @@ inline std::string format(long v) { return std::to_string(v); }
 inline std::string format(std::uint64_t v) { return std::to_string(v); }
 inline std::string format(const std::string& v) { return v; }
 inline std::string format(const std::optional<double>& v) { return v ? format(*v) : std::string(); }
-inline std::string format(AlphaMode m) { return to_string(m); }
+/// The learner's choice enums (AlphaMode, DivergenceForm): their names, and all_values(E{}) lists them.
+template <class E>
+  requires std::is_enum_v<E> && requires(E e) { to_string(e); all_values(e); }
+std::string format(E e) {
+  return to_string(e);
+}
 
 /// Parses `text` into `out`; false when it is not a complete value of that type.
 inline bool parse(const std::string& text, double& out) {
@@ -75,8 +81,10 @@ inline bool parse(const std::string& text, std::optional<double>& out) {
   out = v;
   return true;
 }
-inline bool parse(const std::string& text, AlphaMode& out) {
-  for (AlphaMode m : {AlphaMode::adaptive, AlphaMode::fixed, AlphaMode::linear_decay, AlphaMode::exponential_decay})
+template <class E>
+  requires std::is_enum_v<E> && requires(E e) { to_string(e); all_values(e); }
+bool parse(const std::string& text, E& out) {
+  for (E m : all_values(E{}))
     if (text == to_string(m)) {
       out = m;
       return true;
@@ -100,7 +108,11 @@ inline std::string json(const std::string& v) {
   return s + "\"";
 }
 inline std::string json(const std::optional<double>& v) { return v ? json(*v) : "null"; }
-inline std::string json(AlphaMode m) { return json(std::string(to_string(m))); }
+template <class E>
+  requires std::is_enum_v<E> && requires(E e) { to_string(e); all_values(e); }
+std::string json(E e) {
+  return json(std::string(to_string(e)));
+}
 
 // ---- a whole configuration -------------------------------------------------------------------------------------
 /// Appends `key=value` lines for every field of `config` (anything with visit_fields).
