@@ -3,7 +3,7 @@
 of two whole episodes and tiny networks with random weights: COSIL discrete with the cross-entropy, KL and total
 variation; COSIL continuous (squared distance, and the released code's form); recurrent SAC and SAC-D; recurrent
 and Markovian TD3; DAgger discrete and continuous; Markovian COSIL; BC+SAC, BC2SAC (its BC phase) and ADV-Off,
-discrete and continuous.
+discrete and continuous; the asymmetric critic (history and state) for COSIL, SAC-D and TD3.
 
 Run with Debian's python3-torch:   /usr/bin/python3 tools/make_update_fixtures.py    (not run by CI)
 
@@ -24,6 +24,7 @@ import torch.nn as nn
 torch.set_default_dtype(torch.float64)
 OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "data", "fixtures")
 OBS, EA, EO, H, M, CS = 2, 2, 3, 4, 5, 3  # obs dim, action emb., obs emb., memory, MLP width, critic shortcut
+SD = 3  # state features of the asymmetric-critic cases
 LENGTHS = [3, 2]  # transitions per episode
 GAMMA, TAU, LR, ALPHA_LR, D_BAR, H_BAR = 0.9, 0.005, 1e-2, 1e-2, 0.3, -1.0
 
@@ -104,29 +105,38 @@ class Actor(nn.Module):
 
 
 class Critic(nn.Module):
-    def __init__(self, A, discrete, markov=False):
+    """asym=True: an asymmetric critic, whose heads also read ReLU(Linear(state features -> EO))."""
+
+    def __init__(self, A, discrete, markov=False, asym=False):
         super().__init__()
-        self.discrete = discrete
+        self.discrete, self.asym = discrete, asym
         self.history = History(A, markov)
         self.shortcut = nn.Linear(OBS + (0 if discrete else A), CS)
-        w = self.history.width() + CS
+        if asym:
+            self.state = nn.Linear(SD, EO)
+        w = self.history.width() + CS + (EO if asym else 0)
         self.q = nn.ModuleList([mlp(w, A if discrete else 1), mlp(w, A if discrete else 1)])
 
-    def forward(self, pa, o, rows, act):  # Q_1, Q_2 at the slots `rows`
+    def forward(self, pa, o, rows, act, s=None):  # Q_1, Q_2 at the slots `rows`; s: the episode's state features
         h = self.history(pa, o)[rows]
-        s = o[rows] if self.discrete else torch.cat([o[rows], act], -1)
-        x = torch.cat([h, torch.relu(self.shortcut(s))], -1)
+        x = o[rows] if self.discrete else torch.cat([o[rows], act], -1)
+        parts = [h, torch.relu(self.shortcut(x))]
+        if self.asym:
+            parts.append(torch.relu(self.state(s[rows])))
+        x = torch.cat(parts, -1)
         return run_mlp(self.q[0], x), run_mlp(self.q[1], x)
 
     def named(self, prefix):
         d = self.history.named(f"{prefix}.history")
         d[f"{prefix}.shortcut.0.weight"], d[f"{prefix}.shortcut.0.bias"] = self.shortcut.weight, self.shortcut.bias
+        if self.asym:
+            d[f"{prefix}.state_embedder.0.weight"], d[f"{prefix}.state_embedder.0.bias"] = self.state.weight, self.state.bias
         d.update(mlp_named(self.q[0], f"{prefix}.q1"))
         d.update(mlp_named(self.q[1], f"{prefix}.q2"))
         return d
 
 
-def make_episodes(g, A, discrete):
+def make_episodes(g, A, discrete, asym=False):
     eps_data = []
     for T in LENGTHS:
         e = {"o": torch.randn(T + 1, OBS, generator=g), "r": torch.randn(T, generator=g),
@@ -140,15 +150,17 @@ def make_episodes(g, A, discrete):
             e["a"] = torch.rand(T, A, generator=g) * 2 - 1
             e["mu"] = torch.rand(T + 1, A, generator=g) * 2 - 1
             e["eps"] = torch.randn(T + 1, A, generator=g)
+        if asym:  # the true state's features at every observation
+            e["s"] = torch.randn(T + 1, SD, generator=g)
         # the replay buffer stores observations, actions and rewards as float32: use float32-representable data
-        for key in ("o", "r", "a", "mu", "eps"):
+        for key in ("o", "r", "a", "mu", "eps", "s"):
             if key in e:
                 e[key] = e[key].float().double()
         e["pa"] = torch.cat([torch.zeros(1, A), e["a"]])
         eps_data.append(e)
     arrays = {}
     for k, e in enumerate(eps_data):
-        for key in ("o", "r", "d", "a", "mu", "eps", "a_idx", "mu_idx"):
+        for key in ("o", "r", "d", "a", "mu", "eps", "a_idx", "mu_idx", "s"):
             if key in e:
                 arrays[f"episode{k}.{key}"] = e[key].reshape(e[key].shape[0], -1)
     return eps_data, arrays
@@ -161,7 +173,7 @@ def randomise(g, modules):
                 p.copy_(torch.randn(p.shape, generator=g) * 0.5)
 
 
-def case(name, discrete, cosil, seed, reg=None, markov=False, hybrid=None, reference=False):
+def case(name, discrete, cosil, seed, reg=None, markov=False, hybrid=None, reference=False, asym=False):
     """The soft actor-critic family: reg = 'ce' | 'kl' | 'tv' (discrete COSIL), 'sq' (continuous COSIL) or
     'entropy' (SAC / SAC-D). hybrid = 'bc+sac' | 'bc2sac' (its BC phase) | 'adv' keeps SAC's entropy and adds the
     imitation loss d_t (cross-entropy / squared distance on tanh(m)) to the actor loss, sections 2.9-2.11:
@@ -172,13 +184,13 @@ def case(name, discrete, cosil, seed, reg=None, markov=False, hybrid=None, refer
     reg = reg or (("ce" if discrete else "sq") if cosil else "entropy")
     g = torch.Generator().manual_seed(seed)
     A = 3 if discrete else 1
-    actor, critic = Actor(A, discrete, markov), Critic(A, discrete, markov)
+    actor, critic = Actor(A, discrete, markov), Critic(A, discrete, markov, asym)
     aux = mlp(actor.history.width() + EO, A if discrete else 2 * A) if hybrid == "adv" else None
     randomise(g, [actor, critic] + ([aux] if aux is not None else []))
-    target = Critic(A, discrete, markov)
+    target = Critic(A, discrete, markov, asym)
     target.load_state_dict(critic.state_dict())
     log_alpha = torch.tensor([0.2], requires_grad=True)
-    eps_data, arrays = make_episodes(g, A, discrete)
+    eps_data, arrays = make_episodes(g, A, discrete, asym)
     aux_named = mlp_named(aux, "actor_auxiliary") if aux is not None else {}
     before = {**actor.named(), **critic.named("critic"), **aux_named}
     for key, p in before.items():
@@ -234,7 +246,7 @@ def case(name, discrete, cosil, seed, reg=None, markov=False, hybrid=None, refer
         for e, pi in zip(eps_data, pis):
             T = e["r"].shape[0]
             nxt = slice(1, T + 1)
-            q1, q2 = target(e["pa"], e["o"], nxt, None if discrete else pi["act"][nxt])
+            q1, q2 = target(e["pa"], e["o"], nxt, None if discrete else pi["act"][nxt], e.get("s"))
             if discrete:
                 v = (pi["probs"][nxt] * torch.min(q1, q2)).sum(-1)
             else:
@@ -246,7 +258,7 @@ def case(name, discrete, cosil, seed, reg=None, markov=False, hybrid=None, refer
     loss_q = 0
     for e, y in zip(eps_data, ys):
         T = e["r"].shape[0]
-        q1, q2 = critic(e["pa"], e["o"], slice(0, T), None if discrete else e["a"])
+        q1, q2 = critic(e["pa"], e["o"], slice(0, T), None if discrete else e["a"], e.get("s"))
         if discrete:
             q1, q2 = q1.gather(-1, e["a_idx"][:, None]).squeeze(-1), q2.gather(-1, e["a_idx"][:, None]).squeeze(-1)
         else:
@@ -263,7 +275,7 @@ def case(name, discrete, cosil, seed, reg=None, markov=False, hybrid=None, refer
     for e, pi in zip(eps_data, pis):
         T = e["r"].shape[0]
         now = slice(0, T)
-        q1, q2 = critic(e["pa"], e["o"], now, None if discrete else pi["act"][now])
+        q1, q2 = critic(e["pa"], e["o"], now, None if discrete else pi["act"][now], e.get("s"))
         if discrete:
             l_rl = (pi["probs"][now] * -torch.min(q1, q2).detach()).sum(-1) + alpha * pi["reg"][now]
         else:
@@ -307,17 +319,17 @@ def case(name, discrete, cosil, seed, reg=None, markov=False, hybrid=None, refer
     write(name, arrays)
 
 
-def td3_case(name, seed, markov=False):
+def td3_case(name, seed, markov=False, asym=False):
     """Recurrent (or Markovian) TD3, section 2.7: smoothed target action from the TARGET actor, min of both target
     heads; critic step; actor step on -min(Q1, Q2) through the updated critic; Polyak of both targets."""
     g = torch.Generator().manual_seed(seed)
     A = 1
-    actor, critic = Actor(A, False, markov, outputs=A), Critic(A, False, markov)
+    actor, critic = Actor(A, False, markov, outputs=A), Critic(A, False, markov, asym)
     randomise(g, [actor, critic])
-    actor_t, target = Actor(A, False, markov, outputs=A), Critic(A, False, markov)
+    actor_t, target = Actor(A, False, markov, outputs=A), Critic(A, False, markov, asym)
     actor_t.load_state_dict(actor.state_dict())
     target.load_state_dict(critic.state_dict())
-    eps_data, arrays = make_episodes(g, A, False)  # "eps" = the standard-normal draws z of the smoothing noise
+    eps_data, arrays = make_episodes(g, A, False, asym)  # "eps" = the standard-normal draws z of the smoothing noise
     before = {**actor.named(), **critic.named("critic")}
     for key, p in before.items():
         arrays["before." + key] = p.detach().clone().reshape(p.shape[0], -1)
@@ -329,13 +341,13 @@ def td3_case(name, seed, markov=False):
             nxt = slice(1, T + 1)
             noise = torch.clamp(TD3_TARGET_NOISE * e["eps"][nxt], -TD3_NOISE_CLIP, TD3_NOISE_CLIP)
             a2 = torch.clamp(torch.tanh(actor_t(e["pa"], e["o"])[nxt]) + noise, -1, 1)
-            q1, q2 = target(e["pa"], e["o"], nxt, a2)
+            q1, q2 = target(e["pa"], e["o"], nxt, a2, e.get("s"))
             ys.append(e["r"] + GAMMA * (1 - e["d"]) * torch.min(q1, q2).squeeze(-1))
     critic_opt = torch.optim.Adam(critic.parameters(), lr=LR)
     loss_q, qsum = 0, 0
     for e, y in zip(eps_data, ys):
         T = e["r"].shape[0]
-        q1, q2 = critic(e["pa"], e["o"], slice(0, T), e["a"])
+        q1, q2 = critic(e["pa"], e["o"], slice(0, T), e["a"], e.get("s"))
         q1, q2 = q1.squeeze(-1), q2.squeeze(-1)
         loss_q = loss_q + (((q1 - y) ** 2) + ((q2 - y) ** 2)).sum()
         qsum = qsum + torch.min(q1, q2).detach().sum()
@@ -350,7 +362,7 @@ def td3_case(name, seed, markov=False):
         T = e["r"].shape[0]
         now = slice(0, T)
         a = torch.tanh(actor(e["pa"], e["o"])[now])
-        q1, q2 = critic(e["pa"], e["o"], now, a)
+        q1, q2 = critic(e["pa"], e["o"], now, a, e.get("s"))
         loss_pi = loss_pi - torch.min(q1, q2).sum()
     loss_pi = loss_pi / n0
     actor_opt.zero_grad()
@@ -422,3 +434,6 @@ if __name__ == "__main__":
     case("adv_off_discrete", discrete=True, cosil=False, seed=16, hybrid="adv")
     case("adv_off_continuous", discrete=False, cosil=False, seed=17, hybrid="adv")
     case("cosil_continuous_reference", discrete=False, cosil=True, seed=18, reference=True)
+    case("cosil_continuous_asymmetric", discrete=False, cosil=True, seed=19, asym=True)
+    case("sac_discrete_asymmetric", discrete=True, cosil=False, seed=20, asym=True)
+    td3_case("td3_asymmetric", seed=21, asym=True)

@@ -74,7 +74,7 @@ inline RunOptions read_run_config(const std::filesystem::path& dir) {
 
 template <class Env, class ExpertT, class AgentT>
 int train_with(const RunOptions& o) {
-  AgentT agent = AgentT::template for_observations<typename Env::ObservationSpace>(o.learner, o.train.seed);
+  AgentT agent = AgentT::template for_env<Env>(o.learner, o.train.seed);
   Env env, eval_env;
   std::filesystem::create_directories(o.train.out);
   write_run_config(o);

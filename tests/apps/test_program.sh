@@ -41,6 +41,15 @@ grep -q "^divergence_form=reference$" "$dir/reference/run.cfg" || fail "run.cfg 
 "$cosil" eval --run "$dir/reference" --episodes 2 >/dev/null || fail "cosil eval of the reference form"
 echo "ok: COSIL in the released code's form trains, records divergence_form and evaluates"
 passed=$((passed + 1))
+for method in cosil td3 adv-off; do  # the asymmetric critic: the policy file evaluates like any other
+  "$cosil" train "${tiny[@]}" --method $method --critic-input history+state --out "$dir/asym-$method" >/dev/null
+  grep -q "^critic_input=history+state$" "$dir/asym-$method/run.cfg" || fail "run.cfg of $method does not record critic_input"
+  "$cosil" eval --run "$dir/asym-$method" --episodes 2 >/dev/null || fail "cosil eval of $method with an asymmetric critic"
+  echo "ok: $method trains with --critic-input history+state and its policy evaluates"
+  passed=$((passed + 1))
+done
+expect_refusal "--critic-input = history+state: DAgger has no critic" "$cosil" train "${tiny[@]}" --method dagger --critic-input history+state --out "$dir/x"
+expect_refusal "--critic-input = 'state'" "$cosil" train "${tiny[@]}" --critic-input state --out "$dir/x"
 cp -r "$dir/cosil-lstm" "$dir/bad"
 echo "colour=blue" >> "$dir/bad/run.cfg"
 expect_refusal "unknown key 'colour'" "$cosil" eval --run "$dir/bad"

@@ -1,7 +1,8 @@
 // One full update against PyTorch (tools/make_update_fixtures.py): losses, the α statistic and every parameter
 // of every network after the update, for COSIL (cross-entropy, KL, total variation; squared distance, also in the
 // released code's form; Markovian), recurrent SAC and SAC-D, recurrent and Markovian TD3, DAgger, and BC+SAC,
-// BC2SAC (its BC phase) and ADV-Off (discrete and continuous).
+// BC2SAC (its BC phase) and ADV-Off (discrete and continuous), and the asymmetric critic (COSIL, SAC-D, TD3), whose
+// fixtures carry the true state's features ("episodeK.s").
 #include <catch2/catch.hpp>
 
 #include "cosil/learner/dagger.hpp"
@@ -70,9 +71,17 @@ void fixture_batch(const test::Fixture& fx, EpisodeBatch<S>& batch, nn::Matrix<S
       return a;
     };
     typename Replay::EpisodeT ep;
+    auto state = [&](int k) {  // the asymmetric critic's features, when the fixture has them
+      if (!fx.has(p + "s")) return;
+      const auto s = fx[p + "s"];
+      ep.record_state(std::array<float, 3>{static_cast<float>(s(k, 0)), static_cast<float>(s(k, 1)), static_cast<float>(s(k, 2))});
+    };
     ep.begin({static_cast<float>(o(0, 0)), static_cast<float>(o(0, 1))}, action("mu", 0));
-    for (int t = 0; t < T; ++t)
+    state(0);
+    for (int t = 0; t < T; ++t) {
       ep.record(action("a", t), r(t, 0), d(t, 0) > 0.5, {static_cast<float>(o(t + 1, 0)), static_cast<float>(o(t + 1, 1))}, action("mu", t + 1));
+      state(t + 1);
+    }
     replay.add(ep);
     if (!discrete) draws.push_back(fx[p + "eps"]);
   }
@@ -84,6 +93,14 @@ void fixture_batch(const test::Fixture& fx, EpisodeBatch<S>& batch, nn::Matrix<S
         noise(0, batch.layout.column(k, rank)) = static_cast<S>(draws[static_cast<std::size_t>(batch.layout.original(rank))](k, 0));
 }
 
+/// The networks' shapes for a fixture: 2 observation floats, and the 3 state features of the asymmetric cases.
+inline ObservationShape fixture_shape(const test::Fixture& fx) { return ObservationShape{2, {}, fx.has("episode0.s") ? 3 : 0}; }
+inline LearnerConfig fixture_config(const test::Fixture& fx, bool cosil) {
+  LearnerConfig c = tiny_config(cosil);
+  if (fx.has("episode0.s")) c.critic_input = CriticInput::history_and_state;
+  return c;
+}
+
 template <class S>
 double tolerance() {
   return sizeof(S) == 4 ? 1e-5 : 1e-10;
@@ -93,9 +110,10 @@ template <class Agent, class S = typename Agent::Scalar>
 void check_update(const std::string& name, DivergenceForm form = DivergenceForm::paper) {
   constexpr bool discrete = Agent::discrete;
   const test::Fixture fx(name);
-  LearnerConfig config = tiny_config(Agent::is_cosil);
+  LearnerConfig config = fixture_config(fx, Agent::is_cosil);
   config.divergence_form = form;
-  Agent agent(ObservationShape{2, {}}, config, 0);
+  Agent agent(fixture_shape(fx), config, 0);
+  CHECK(agent.critic_state_size() == fixture_shape(fx).state_size);
   load(agent.actor_parameters(), fx, "before");
   load(agent.auxiliary_parameters(), fx, "before");
   load(agent.critic_parameters(), fx, "before");
@@ -127,7 +145,8 @@ void check_update(const std::string& name, DivergenceForm form = DivergenceForm:
 template <class Agent, class S = typename Agent::Scalar>
 void check_td3(const std::string& name) {
   const test::Fixture fx(name);
-  Agent agent(ObservationShape{2, {}}, tiny_config(false), 0);
+  Agent agent(fixture_shape(fx), fixture_config(fx, false), 0);
+  CHECK(agent.critic_state_size() == fixture_shape(fx).state_size);
   load(agent.actor_parameters(), fx, "before");
   load(agent.critic_parameters(), fx, "before");
   load(agent.actor_target_parameters(), fx, "before", "actor_target", "actor");
@@ -137,9 +156,10 @@ void check_td3(const std::string& name) {
   fixture_batch<typename Agent::Space>(fx, batch, z);
   const Statistics stats = agent.update(batch, &z);
   const double tol = tolerance<S>();
-  CHECK(stats["critic_loss"] == Approx(fx["critic_loss"](0, 0)).epsilon(tol));
-  CHECK(stats["actor_loss"] == Approx(fx["actor_loss"](0, 0)).epsilon(tol));
-  CHECK(stats["q"] == Approx(fx["q"](0, 0)).epsilon(tol));
+  // relative, or absolute for values near 0 (TD3's losses are means of Q values that can be ≈ 0.03)
+  CHECK(stats["critic_loss"] == Approx(fx["critic_loss"](0, 0)).epsilon(tol).margin(tol));
+  CHECK(stats["actor_loss"] == Approx(fx["actor_loss"](0, 0)).epsilon(tol).margin(tol));
+  CHECK(stats["q"] == Approx(fx["q"](0, 0)).epsilon(tol).margin(tol));
   compare(agent.actor_parameters(), fx, tol);
   compare(agent.critic_parameters(), fx, tol);
   compare(agent.actor_target_parameters(), fx, tol);
@@ -235,4 +255,13 @@ TEST_CASE("one ADV-Off update matches PyTorch, auxiliary head included (discrete
   check_update<Learner<Advisor<CrossEntropy>, Discrete<3>, memory::Lstm<4>, float>>("update_adv_off_discrete");
   check_update<Learner<Advisor<SquaredDistance>, Box<1>, memory::Lstm<4>, double>>("update_adv_off_continuous");
   check_update<Learner<Advisor<SquaredDistance>, Box<1>, memory::Lstm<4>, float>>("update_adv_off_continuous");
+}
+
+TEST_CASE("one update with an asymmetric critic (history and true state) matches PyTorch", "[learner][fixture][asymmetric]") {
+  check_update<Learner<SquaredDistance, Box<1>, memory::Lstm<4>, double>>("update_cosil_continuous_asymmetric");
+  check_update<Learner<SquaredDistance, Box<1>, memory::Lstm<4>, float>>("update_cosil_continuous_asymmetric");
+  check_update<Learner<Entropy, Discrete<3>, memory::Lstm<4>, double>>("update_sac_discrete_asymmetric");
+  check_update<Learner<Entropy, Discrete<3>, memory::Lstm<4>, float>>("update_sac_discrete_asymmetric");
+  check_td3<Td3<Box<1>, memory::Lstm<4>, double>>("update_td3_asymmetric");
+  check_td3<Td3<Box<1>, memory::Lstm<4>, float>>("update_td3_asymmetric");
 }

@@ -26,6 +26,10 @@ class CarFlag {
     double x = 0, v = 0;
     int heaven = 1;  ///< +1: heaven on the right; −1: on the left (the expert's input)
     bool visited_blue = false, reached_heaven = false;
+    /// [x, v, heaven side, blue flag visited]: what an asymmetric critic reads (cosil/core/state_features.hpp).
+    std::array<float, 4> features() const {
+      return {static_cast<float>(x), static_cast<float>(v), static_cast<float>(heaven), visited_blue ? 1.0f : 0.0f};
+    }
   };
 
   static constexpr double min_position = -1.1, max_position = 1.1, max_speed = 0.07, power = 0.0015;

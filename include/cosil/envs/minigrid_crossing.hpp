@@ -24,12 +24,26 @@ class MinigridCrossing {
   using ActionSpace = Discrete<3>;
   using ObservationSpace = cosil::ObservationSpace<std::uint8_t, 7, 7, 3>;
   using Observation = ObservationSpace::Observation;
+  static constexpr int size = 25, crossings = 10, limit = 100, internal_max_steps = 4 * 25 * 25;
   struct State {
     minigrid::Grid grid;
     minigrid::Pose pose;
+    /// [x, y, direction] scaled to [0, 1], then one flag per interior cell (1: an obstacle), row by row: what an
+    /// asymmetric critic reads. 532 floats, ≈ 2.1 kB a replayed step.
+    std::array<float, 3 + (size - 2) * (size - 2)> features() const {
+      std::array<float, 3 + (size - 2) * (size - 2)> f{};
+      const float n = static_cast<float>(size - 1);
+      f[0] = pose.x / n, f[1] = pose.y / n, f[2] = pose.dir / 3.0f;
+      std::size_t i = 3;
+      for (int y = 1; y < size - 1; ++y)
+        for (int x = 1; x < size - 1; ++x) {
+          const auto type = grid.get(x, y).object;
+          f[i++] = type == minigrid::wall || type == minigrid::lava ? 1.0f : 0.0f;
+        }
+      return f;
+    }
   };
 
-  static constexpr int size = 25, crossings = 10, limit = 100, internal_max_steps = 4 * 25 * 25;
   /// As Minigrid-Memory's (provisional, docs/algorithms.md §4.2), with the paper's D̄ = 0 for this domain.
   static constexpr PaperDefaults paper_defaults{.iterations = 1000, .updates_per_step = 1.0, .gamma = 0.99, .lr = 3e-4,
                                                 .alpha_lr = 3e-4, .eval_interval = 5, .eval_episodes = 10,

@@ -28,6 +28,12 @@ class MinigridMemory {
     minigrid::Pose pose;
     int cue = minigrid::key;  ///< the cue object's type (the expert's input)
     minigrid::Pose success, failure;
+    /// [x, y, direction, cue is a key, the matching object's x, y], scaled to about [0, 1]: what an asymmetric
+    /// critic reads (the grid's layout is fixed but for the hallway's end, which the objects' x gives).
+    std::array<float, 6> features() const {
+      const float n = static_cast<float>(size - 1);
+      return {pose.x / n, pose.y / n, pose.dir / 3.0f, cue == minigrid::key ? 1.0f : 0.0f, success.x / n, success.y / n};
+    }
   };
 
   static constexpr int size = 17, limit = 100, internal_max_steps = 5 * 17 * 17;

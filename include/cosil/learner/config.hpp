@@ -25,6 +25,15 @@ inline constexpr std::array<DivergenceForm, 2> all_values(DivergenceForm) {
   return {DivergenceForm::paper, DivergenceForm::reference};
 }
 
+/// What the critic reads (docs/algorithms.md §3.2): the history, as in the paper, or the history and the true state
+/// of a PrivilegedEnv (an asymmetric critic; the actor and the deployed policy still see only the history).
+enum class CriticInput { history, history_and_state };
+
+inline const char* to_string(CriticInput c) { return c == CriticInput::history ? "history" : "history+state"; }
+inline constexpr std::array<CriticInput, 2> all_values(CriticInput) {
+  return {CriticInput::history, CriticInput::history_and_state};
+}
+
 inline const char* to_string(AlphaMode m) {
   switch (m) {
     case AlphaMode::adaptive: return "adaptive";
@@ -61,6 +70,7 @@ struct LearnerConfig {
   double target_noise = 0.2;       ///< σ of the target-policy smoothing noise
   double target_noise_clip = 0.5;  ///< the smoothing noise is clipped to ±this
   int policy_delay = 1;            ///< actor and target steps every this many critic steps (1: the reference)
+  CriticInput critic_input = CriticInput::history;  ///< every actor-critic method (§3.2)
   // continuous COSIL (§2.3, [D2])
   DivergenceForm divergence_form = DivergenceForm::paper;
   // the imitation + RL hybrids (§2.9–§2.11)
@@ -121,6 +131,7 @@ void visit_fields(C& c, V&& v) {
   v("target_noise", c.target_noise, "TD3: sigma of the target-policy smoothing noise");
   v("target_noise_clip", c.target_noise_clip, "TD3: clip of the smoothing noise");
   v("policy_delay", c.policy_delay, "TD3: actor and target steps every this many critic steps");
+  v("critic_input", c.critic_input, "history | history+state: an asymmetric critic also reads the true state (training only)");
   v("divergence_form", c.divergence_form, "continuous COSIL: paper (-alpha D on tanh(m)) | reference (+alpha D on the pre-tanh mean)");
   v("bc_weight", c.bc_weight, "BC+SAC: weight w_BC in [0, 1] of the imitation loss");
   v("bc_fraction", c.bc_fraction, "BC2SAC: share p_BC in [0, 1] of the step budget spent on pure BC");

@@ -63,6 +63,8 @@ class Dagger {
   Dagger(const ObservationShape& shape, const LearnerConfig& config, std::uint64_t seed)
       : config_(validated_for<MemoryT>(config)), shape_(shape) {
     require(shape.size >= 1, "observation size", shape.size, "must be >= 1");
+    require(config_.critic_input == CriticInput::history, "critic_input", to_string(config_.critic_input),
+            "DAgger has no critic (the option is for the actor-critic methods)");
     Rng init(seed ^ 0x5eedULL);
     actor_ = Actor<S, Rnn>(shape, action_dim, discrete ? action_dim : 2 * action_dim, config_, init);
     actor_params_ = nn::parameters_of<S>(actor_, "actor");
@@ -72,6 +74,11 @@ class Dagger {
   template <class ObservationSpaceT>
   static Dagger for_observations(const LearnerConfig& config, std::uint64_t seed) {
     return Dagger(ObservationShape::of<ObservationSpaceT>(), config, seed);
+  }
+  /// For environment E: its observations and, with critic_input = history+state, its state's features.
+  template <Env E>
+  static Dagger for_env(const LearnerConfig& config, std::uint64_t seed) {
+    return Dagger(shape_for<E>(config), config, seed);
   }
 
   Dagger(const Dagger&) = delete;  // the parameter list points into this object

@@ -158,6 +158,11 @@ class Learner {
   static Learner for_observations(const LearnerConfig& config, std::uint64_t seed) {
     return Learner(ObservationShape::of<ObservationSpaceT>(), config, seed);
   }
+  /// For environment E: its observations and, with critic_input = history+state, its state's features.
+  template <Env E>
+  static Learner for_env(const LearnerConfig& config, std::uint64_t seed) {
+    return Learner(shape_for<E>(config), config, seed);
+  }
 
   Learner(const Learner&) = delete;  // the parameter lists point into this object
   Learner& operator=(const Learner&) = delete;
@@ -171,6 +176,8 @@ class Learner {
   const nn::ParameterList<S>& target_parameters() const { return target_params_; }
   /// ADV-Off's auxiliary imitation head (empty for the other methods).
   const nn::ParameterList<S>& auxiliary_parameters() const { return auxiliary_params_; }
+  /// Features of the true state the critic reads (critic_input = history+state); 0 for the history-only critic.
+  int critic_state_size() const { return critic_.state_size(); }
   /// BC2SAC: true during the pure-BC phase; the environment step count at which it ended (−1 before).
   bool imitation_phase() const { return bc_phase_; }
   long imitation_phase_ended_at() const { return bc_phase_end_; }
@@ -240,7 +247,7 @@ class Learner {
       nn::reserve_cols(policy_actions_, action_dim, cap);
       policy_actions_.leftCols(n0) = gaussian_.action.middleCols(B, n0);
     }
-    target_.forward_heads(obs, next_cols_, &policy_actions_, target_ws_);
+    target_.forward_heads(obs, next_cols_, &policy_actions_, target_ws_, &b.states);
     nn::reserve_cols(y_, 1, cap);
     {
       const auto q1 = target_.q_output(target_ws_, 0), q2 = target_.q_output(target_ws_, 1);
@@ -257,7 +264,7 @@ class Learner {
 
     // 3. critic step
     critic_.forward_history(b.layout, prev, obs, critic_ws_);
-    critic_.forward_heads(obs, b.now, &b.actions, critic_ws_);
+    critic_.forward_heads(obs, b.now, &b.actions, critic_ws_, &b.states);
     {
       const int q_out = discrete ? action_dim : 1;
       double loss = 0;
@@ -283,7 +290,7 @@ class Learner {
     critic_.forward_history(b.layout, prev, obs, critic_ws_);
     if constexpr (!discrete)
       for (int c = 0; c < n0; ++c) policy_actions_.col(c) = gaussian_.action.col(b.now[static_cast<std::size_t>(c)]);
-    critic_.forward_heads(obs, b.now, &policy_actions_, critic_ws_);
+    critic_.forward_heads(obs, b.now, &policy_actions_, critic_ws_, &b.states);
     const double actor_loss = actor_gradient(b, n1, n0, cap, alpha, inv_n);
     nn::zero_grad(actor_params_);
     if constexpr (has_auxiliary_head) {

@@ -3,7 +3,8 @@
 //   history   x_k = [ReLU(Linear(|A| → 8))(ā_k), encoder(o_k)] → LSTM/GRU(128), zero initial state
 //   actor     MLP [128, 128] on [h_k, shortcut(o_k)] → logits (discrete) or [mean; log-std] (continuous)
 //   critic    own history; shortcut ReLU(Linear(obs + |A| → 40))([o_k, a]) (continuous) or encoder(o_k)
-//             (discrete); two Q heads MLP [128, 128] → 1 (continuous) or |A| (discrete)
+//             (discrete); with an asymmetric critic also ReLU(Linear(|s| → 32))(s_k), the true state's
+//             features; two Q heads MLP [128, 128] → 1 (continuous) or |A| (discrete)
 // Actor and critic have separate memories and encoders (no sharing). Encoders: ReLU(Linear(obs → 32)) for
 // vectors, the Minigrid CNN (64) for 7×7×3 grids (§3.3).
 #pragma once
@@ -12,7 +13,9 @@
 #include <type_traits>
 #include <vector>
 
+#include "cosil/core/concepts.hpp"
 #include "cosil/core/rng.hpp"
+#include "cosil/core/state_features.hpp"
 #include "cosil/learner/config.hpp"
 #include "cosil/memory/memory.hpp"
 #include "cosil/nn/encoder.hpp"
@@ -22,10 +25,12 @@
 
 namespace cosil {
 
-/// The observation's structure as the networks see it: a flat vector, or an image (HWC).
+/// The observation's structure as the networks see it: a flat vector, or an image (HWC); and the number of
+/// features of the true state an asymmetric critic reads (0: none).
 struct ObservationShape {
   int size = 0;
   nn::ImageShape image{};  ///< all zero for vector observations
+  int state_size = 0;      ///< critic_input = history+state only
   bool is_image() const { return image.size() > 0; }
 
   template <class ObservationSpaceT>
@@ -37,6 +42,21 @@ struct ObservationShape {
     return s;
   }
 };
+
+/// The shapes an agent for environment E needs under `config`: E's observations, and with
+/// critic_input = history+state the size of E's state features (refused, naming critic_input, when E has none).
+template <Env E>
+ObservationShape shape_for(const LearnerConfig& config) {
+  ObservationShape s = ObservationShape::of<observation_space_t<E>>();
+  if (config.critic_input == CriticInput::history_and_state) {
+    if constexpr (FeaturedEnv<E>) s.state_size = state_feature_size_v<E>;
+    else
+      require(false, "critic_input", to_string(config.critic_input),
+              "this environment exposes no state with features (an asymmetric critic needs a PrivilegedEnv whose "
+              "State has features(), cosil/core/state_features.hpp)");
+  }
+  return s;
+}
 
 /// `config` validated (a bad value names itself), with the memory width of M: the memory type decides it.
 template <memory::Memory M>
@@ -292,12 +312,16 @@ struct CriticWorkspace {
   HistoryWorkspace<S, Rnn> history;
   nn::Matrix<S> shortcut_input, d_shortcut_input;  // [o; a] (continuous) or o, at the transition columns
   EncoderWorkspace<S> shortcut;
+  nn::Matrix<S> state_input;  // the true state's features at those columns (asymmetric critic)
+  nn::MlpWorkspace<S> state;
   nn::Matrix<S> head_input, d_head_input, d_hidden;
   nn::MlpWorkspace<S> q[2];
   nn::Matrix<S> dq[2];
 };
 
-/// The twin critic: own history, a shortcut, two Q heads. Q at the transition columns of a batch.
+/// The twin critic: own history, a shortcut, two Q heads. Q at the transition columns of a batch. With
+/// critic_input = history+state the heads also read an embedding of the true state's features (an asymmetric
+/// critic, beyond the paper): Q_i(h_t, s_t, a_t).
 template <class S, class Rnn>
 class Critic {
  public:
@@ -305,16 +329,26 @@ class Critic {
   Critic(const ObservationShape& shape, int action_dim, bool discrete, const LearnerConfig& cfg, Rng& rng)
       : discrete_(discrete), action_dim_(action_dim), history_(shape, action_dim, cfg, rng),
         shortcut_(shape, shape.is_image() ? 64 : cfg.critic_shortcut, rng, discrete ? 0 : action_dim) {
-    const int in = history_.hidden() + shortcut_.out(), out = discrete ? action_dim : 1;
+    if (cfg.critic_input == CriticInput::history_and_state) {
+      require(shape.state_size >= 1, "critic_input", to_string(cfg.critic_input),
+              "needs the size of the true state's features: build the agent with for_env<Env>() (a PrivilegedEnv)");
+      state_ = nn::Mlp<S>(shape.state_size, {}, cfg.observation_embedding, true);
+      state_size_ = shape.state_size;
+      state_width_ = cfg.observation_embedding;
+    }
+    const int in = history_.hidden() + shortcut_.out() + state_width(), out = discrete ? action_dim : 1;
     for (auto& q : q_) {
       q = nn::Mlp<S>(in, {cfg.mlp_hidden, cfg.mlp_hidden}, out);
       nn::init_fan_in(q.layer(0), rng);
       nn::init_fan_in(q.layer(1), rng);
       nn::init_uniform(q.layer(2), 3e-3, rng);  // Q output layer
     }
+    if (state_width() > 0) nn::init_pytorch_default(state_.layer(0), rng);  // after the heads: history-only critics keep their draws
   }
   History<S, Rnn>& history() { return history_; }
   bool discrete() const { return discrete_; }
+  /// Features of the true state it reads (0: the paper's history-only critic).
+  int state_size() const { return state_size_; }
 
   /// The memory over all observation slots.
   void forward_history(const nn::PackedLayout& layout, const nn::ConstRef<S>& prev_actions,
@@ -323,21 +357,34 @@ class Critic {
   }
 
   /// Q_1, Q_2 at N selected observation columns `cols` (the memory must have run), with the observations
-  /// there and, for continuous actions, the actions `actions` (|A| × N). Outputs: q_output(ws, i).
+  /// there and, for continuous actions, the actions `actions` (|A| × N). `states` (|s| × N_obs, EpisodeBatch::
+  /// states) is read by an asymmetric critic only. Outputs: q_output(ws, i).
   template <class Cols>
-  void forward_heads(const nn::ConstRef<S>& obs, const Cols& cols, const nn::Matrix<S>* actions, CriticWorkspace<S, Rnn>& ws) const {
-    const nn::Index n = static_cast<nn::Index>(cols.size()), H = history_.hidden(), o = obs.rows();
+  void forward_heads(const nn::ConstRef<S>& obs, const Cols& cols, const nn::Matrix<S>* actions, CriticWorkspace<S, Rnn>& ws,
+                     const nn::Matrix<S>* states = nullptr) const {
+    const nn::Index n = static_cast<nn::Index>(cols.size()), H = history_.hidden(), o = obs.rows(), E = state_width();
     nn::reserve_cols(ws.shortcut_input, o + (discrete_ ? 0 : action_dim_), n);
-    nn::reserve_cols(ws.head_input, H + shortcut_.out(), n);
+    nn::reserve_cols(ws.head_input, H + shortcut_.out() + E, n);
     const auto memory = history_.output(ws.history);
+    if (E > 0) {
+      require(states != nullptr && states->rows() == state_size_ && states->cols() >= obs.cols(), "batch state features",
+              states ? states->rows() : 0,
+              "do not match the critic's (critic_input = history+state: the training loop must record the state)");
+      nn::reserve_cols(ws.state_input, state_size_, n);
+    }
     for (nn::Index c = 0; c < n; ++c) {
       const auto src = static_cast<nn::Index>(cols[static_cast<std::size_t>(c)]);
       ws.shortcut_input.col(c).head(o) = obs.col(src);
       ws.head_input.col(c).head(H) = memory.col(src);
+      if (E > 0) ws.state_input.col(c) = states->col(src);
     }
     if (!discrete_) ws.shortcut_input.bottomRows(action_dim_).leftCols(n) = actions->leftCols(n);
     shortcut_.forward(ws.shortcut_input.leftCols(n), ws.shortcut);
-    ws.head_input.bottomRows(shortcut_.out()).leftCols(n) = shortcut_.output(ws.shortcut);
+    ws.head_input.middleRows(H, shortcut_.out()).leftCols(n) = shortcut_.output(ws.shortcut);
+    if (E > 0) {
+      state_.forward(ws.state_input.leftCols(n), ws.state);
+      ws.head_input.bottomRows(E).leftCols(n) = state_.output(ws.state);
+    }
     for (int i = 0; i < 2; ++i) q_[i].forward(ws.head_input.leftCols(n), ws.q[i]);
   }
   auto q_output(CriticWorkspace<S, Rnn>& ws, int i) const { return q_[i].output(ws.q[i]); }
@@ -348,7 +395,9 @@ class Critic {
                 const Cols& cols, CriticWorkspace<S, Rnn>& ws) {
     const nn::Index n = static_cast<nn::Index>(cols.size()), H = history_.hidden();
     head_input_gradient(ws, n, true);
-    shortcut_.backward(ws.shortcut_input.leftCols(n), ws.shortcut, ws.d_head_input.bottomRows(shortcut_.out()).leftCols(n));
+    shortcut_.backward(ws.shortcut_input.leftCols(n), ws.shortcut, ws.d_head_input.middleRows(H, shortcut_.out()).leftCols(n));
+    if (state_width() > 0)  // the features are data: parameter gradients only
+      state_.backward(ws.state_input.leftCols(n), ws.state, ws.d_head_input.bottomRows(state_width()).leftCols(n), nullptr);
     nn::reserve_cols(ws.d_hidden, H, obs.cols());
     auto dH = ws.d_hidden.leftCols(obs.cols());
     dH.setZero();
@@ -362,7 +411,8 @@ class Critic {
     head_input_gradient(ws, n, false);
     nn::reserve_cols(ws.d_shortcut_input, ws.shortcut_input.rows(), n);
     nn::MutRef<S> dx = ws.d_shortcut_input.leftCols(n);
-    shortcut_.backward(ws.shortcut_input.leftCols(n), ws.shortcut, ws.d_head_input.bottomRows(shortcut_.out()).leftCols(n), &dx, false);
+    shortcut_.backward(ws.shortcut_input.leftCols(n), ws.shortcut,
+                       ws.d_head_input.middleRows(history_.hidden(), shortcut_.out()).leftCols(n), &dx, false);
     return ws.d_shortcut_input.bottomRows(action_dim_).leftCols(n);
   }
 
@@ -370,6 +420,7 @@ class Critic {
   void for_each_parameter(const std::string& prefix, F&& f) {
     history_.for_each_parameter(nn::join_name(prefix, "history"), f);
     shortcut_.for_each_parameter(nn::join_name(prefix, "shortcut"), f);
+    if (state_width() > 0) state_.for_each_parameter(nn::join_name(prefix, "state_embedder"), f);
     q_[0].for_each_parameter(nn::join_name(prefix, "q1"), f);
     q_[1].for_each_parameter(nn::join_name(prefix, "q2"), f);
   }
@@ -383,10 +434,13 @@ class Critic {
     }
   }
 
+  int state_width() const { return state_width_; }
+
   bool discrete_ = false;
-  int action_dim_ = 0;
+  int action_dim_ = 0, state_size_ = 0, state_width_ = 0;
   History<S, Rnn> history_;
   ObservationEncoder<S> shortcut_;
+  nn::Mlp<S> state_;  // ReLU(Linear(|s| → 32)); empty (0 wide) for the history-only critic
   nn::Mlp<S> q_[2];
 };
 

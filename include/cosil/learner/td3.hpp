@@ -76,6 +76,11 @@ class Td3 {
   static Td3 for_observations(const LearnerConfig& config, std::uint64_t seed) {
     return Td3(ObservationShape::of<ObservationSpaceT>(), config, seed);
   }
+  /// For environment E: its observations and, with critic_input = history+state, its state's features.
+  template <Env E>
+  static Td3 for_env(const LearnerConfig& config, std::uint64_t seed) {
+    return Td3(shape_for<E>(config), config, seed);
+  }
 
   Td3(const Td3&) = delete;  // the parameter lists point into this object
   Td3& operator=(const Td3&) = delete;
@@ -87,6 +92,8 @@ class Td3 {
   const nn::ParameterList<S>& critic_parameters() const { return critic_params_; }
   const nn::ParameterList<S>& actor_target_parameters() const { return actor_target_params_; }
   const nn::ParameterList<S>& critic_target_parameters() const { return critic_target_params_; }
+  /// Features of the true state the critic reads (critic_input = history+state); 0 for the history-only critic.
+  int critic_state_size() const { return critic_.state_size(); }
 
   void reserve(int observation_slots) { reserved_ = std::max(reserved_, observation_slots); }
   void set_progress(long, long) {}  // no step-dependent schedule
@@ -121,7 +128,7 @@ class Td3 {
     next_cols_.resize(static_cast<std::size_t>(n0));
     for (int c = 0; c < n0; ++c) next_cols_[static_cast<std::size_t>(c)] = c + B;
     critic_target_.forward_history(b.layout, prev, obs, target_ws_);
-    critic_target_.forward_heads(obs, next_cols_, &actions_, target_ws_);
+    critic_target_.forward_heads(obs, next_cols_, &actions_, target_ws_, &b.states);
     nn::reserve_cols(y_, 1, cap);
     {
       const auto q1 = critic_target_.q_output(target_ws_, 0), q2 = critic_target_.q_output(target_ws_, 1);
@@ -131,7 +138,7 @@ class Td3 {
 
     // 3. critic step
     critic_.forward_history(b.layout, prev, obs, critic_ws_);
-    critic_.forward_heads(obs, b.now, &b.actions, critic_ws_);
+    critic_.forward_heads(obs, b.now, &b.actions, critic_ws_, &b.states);
     double critic_loss = 0, q_mean = 0;
     {
       const auto q1 = critic_.q_output(critic_ws_, 0), q2 = critic_.q_output(critic_ws_, 1);
@@ -199,7 +206,7 @@ class Td3 {
     for (int c = 0; c < n0; ++c)
       for (int j = 0; j < action_dim; ++j) actions_(j, c) = std::tanh(out(j, b.now[static_cast<std::size_t>(c)]));
     critic_.forward_history(b.layout, prev, obs, critic_ws_);
-    critic_.forward_heads(obs, b.now, &actions_, critic_ws_);
+    critic_.forward_heads(obs, b.now, &actions_, critic_ws_, &b.states);
     double loss = 0;
     const auto q1 = critic_.q_output(critic_ws_, 0), q2 = critic_.q_output(critic_ws_, 1);
     for (int i = 0; i < 2; ++i) critic_ws_.dq[i].leftCols(n0).setZero();

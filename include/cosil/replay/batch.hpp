@@ -27,6 +27,7 @@ struct EpisodeBatch {
   std::vector<int> action_index;   ///< discrete: a_t per transition column
   nn::Matrix<S> rewards;        ///< R (1 × N_trans)
   nn::Matrix<S> terminals;      ///< Dn (1 × N_trans): 1 only for a genuine termination
+  nn::Matrix<S> states;         ///< Σ (|s| × N_obs): the true state's features, for an asymmetric critic (0 rows: none)
   std::vector<int> now;         ///< observation column of transition column c (slot t of its episode)
   int observation_slots = 0;    ///< N_obs
   int transitions = 0;          ///< N_trans

@@ -8,10 +8,12 @@
 // an EpisodeBatch (cosil/replay/batch.hpp), whose storage is reused from batch to batch. The Markovian methods
 // (docs/algorithms.md §2.12) draw B transitions uniformly instead, from the same storage: each becomes a window
 // of two observation slots (o_t, o_{t+1}) with its action, reward and terminal flag, so one batch layout and one
-// update serve both.
+// update serve both. With an asymmetric critic (docs/algorithms.md §3.2) every observation also carries the true
+// state's features (floats), packed into EpisodeBatch::states.
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <deque>
 #include <vector>
@@ -34,6 +36,7 @@ struct Episode {
   std::vector<StoredAction> actions;         // T × action_width
   std::vector<float> rewards;                // T
   std::vector<std::uint8_t> terminated;      // T (1 only possibly at the last transition)
+  std::vector<float> states;                 // (T + 1) × state features, or empty (no asymmetric critic)
   double return_ = 0.0;
   bool success = false;
 
@@ -45,6 +48,7 @@ struct Episode {
     actions.clear();
     rewards.clear();
     terminated.clear();
+    states.clear();
     return_ = 0;
     success = false;
   }
@@ -64,9 +68,14 @@ struct Episode {
     push_action(expert_actions, expert);
     return_ += r;
   }
+  /// The true state's features at the observation just begun or recorded (asymmetric critic only).
+  template <std::size_t N>
+  void record_state(const std::array<float, N>& features) {
+    states.insert(states.end(), features.begin(), features.end());
+  }
   std::size_t bytes() const {
     return observations.size() * sizeof(ObsScalar) + (expert_actions.size() + actions.size()) * sizeof(StoredAction) +
-           rewards.size() * sizeof(float) + terminated.size();
+           rewards.size() * sizeof(float) + terminated.size() + states.size() * sizeof(float);
   }
 
  private:
@@ -93,6 +102,13 @@ class EpisodeReplay {
     require(episode.transitions() >= 1, "episode length", episode.transitions(), "must be >= 1 transition");
     require(static_cast<int>(episode.observations.size()) == (episode.transitions() + 1) * obs_size,
             "episode observations", episode.observations.size(), "must hold T + 1 observations");
+    const std::size_t slots = static_cast<std::size_t>(episode.transitions() + 1);
+    require(episode.states.size() % slots == 0, "episode states", episode.states.size(),
+            "must hold the same number of features for each of the T + 1 observations");
+    const int features = static_cast<int>(episode.states.size() / slots);
+    if (episodes_.empty()) state_size_ = features;
+    require(features == state_size_, "episode state features", features,
+            "differ from the buffer's (every episode records the state, or none does)");
     transitions_ += episode.transitions();
     bytes_ += episode.bytes();
     episodes_.push_back(std::move(episode));
@@ -107,6 +123,8 @@ class EpisodeReplay {
   std::size_t episodes() const { return episodes_.size(); }
   long transitions() const { return transitions_; }
   long capacity() const { return capacity_; }
+  /// Features of the true state per observation (0: no state recorded).
+  int state_size() const { return state_size_; }
   const EpisodeT& episode(std::size_t i) const { return episodes_[i]; }
   /// Bytes of episode data per stored transition (observations once, compact types).
   double bytes_per_transition() const { return transitions_ ? static_cast<double>(bytes_) / transitions_ : 0.0; }
@@ -179,6 +197,7 @@ class EpisodeReplay {
     nn::reserve_cols(out.rewards, 1, n_trans);
     nn::reserve_cols(out.terminals, 1, n_trans);
     out.now.resize(static_cast<std::size_t>(n_trans));
+    nn::reserve_cols(out.states, state_size_, n_obs);
     if constexpr (ActionSpaceT::is_discrete) {
       out.expert_index.resize(static_cast<std::size_t>(n_obs));
       out.action_index.resize(static_cast<std::size_t>(n_trans));
@@ -192,6 +211,8 @@ class EpisodeReplay {
         for (int j = 0; j < obs_size; ++j)
           out.observations(j, col) = static_cast<S>(e.observations[static_cast<std::size_t>(step * obs_size + j)]);
         set_action(out.expert_actions, col, e.expert_actions, step);
+        for (int j = 0; j < state_size_; ++j)
+          out.states(j, col) = static_cast<S>(e.states[static_cast<std::size_t>(step * state_size_ + j)]);
         if constexpr (ActionSpaceT::is_discrete) out.expert_index[static_cast<std::size_t>(col)] = e.expert_actions[static_cast<std::size_t>(step)];
         if (step == 0) out.previous_actions.col(col).setZero();
         else set_action(out.previous_actions, col, e.actions, step - 1);
@@ -218,6 +239,7 @@ class EpisodeReplay {
   }
 
   long capacity_;
+  int state_size_ = 0;
   long transitions_ = 0;
   std::size_t bytes_ = 0;
   std::deque<EpisodeT> episodes_;

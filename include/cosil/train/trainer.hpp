@@ -35,6 +35,7 @@
 
 #include "cosil/core/concepts.hpp"
 #include "cosil/core/io.hpp"
+#include "cosil/core/state_features.hpp"
 #include "cosil/core/version.hpp"
 #include "cosil/learner/agent.hpp"
 #include "cosil/nn/parallel.hpp"
@@ -182,6 +183,25 @@ class Trainer {
     total_ = config_.env_steps > 0 ? config_.env_steps
                                    : static_cast<long>(limit_) * (config_.warmup_episodes + config_.iterations);
     learner_.reserve(config_.batch_episodes * (limit_ + 1));
+    // an asymmetric critic reads the true state: every observation's is recorded with it (§3.2)
+    if constexpr (requires { agent.critic_state_size(); }) {
+      if (agent.critic_state_size() > 0) {
+        if constexpr (FeaturedEnv<E>) {
+          require(agent.critic_state_size() == state_feature_size_v<E>, "critic state features", agent.critic_state_size(),
+                  "differ from this environment's state features (build the agent with for_env<Env>())");
+          record_states_ = true;
+        } else {
+          require(false, "critic_input", "history+state",
+                  "this environment exposes no state with features (cosil/core/state_features.hpp)");
+        }
+      }
+    }
+  }
+
+  /// The true state's features after reset() or step(), for an asymmetric critic.
+  void record_state() {
+    if constexpr (FeaturedEnv<E>)
+      if (record_states_) episode_.record_state(state_features(env_.state()));
   }
 
   static double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
@@ -190,6 +210,7 @@ class Trainer {
   int collect(bool random) {
     auto obs = env_.reset(rng_);
     episode_.begin(obs, labels_(env_));
+    record_state();
     auto state = learner_.initial_state();
     const auto policy = rollout::training_policy(learner_);
     int steps = 0;
@@ -199,6 +220,7 @@ class Trainer {
       st = env_.step(a);
       ++steps;
       episode_.record(a, st.reward, st.terminated, st.observation, labels_(env_));
+      record_state();
       obs = st.observation;
     } while (!st.done() && steps < limit_ && !detail::interrupt_flag().load());
     if (detail::interrupt_flag().load() && !st.done() && steps < limit_) return steps;  // dropped
@@ -325,6 +347,7 @@ class Trainer {
   EpisodeBatch<typename AgentT::Scalar> batch_;
   TrainResult result_;
   long env_steps_ = 0, episodes_ = 0, updates_ = 0, total_ = 0, last_eval_iteration_ = -1;
+  bool record_states_ = false;
   int limit_ = 1;
   double start_ = 0;
   std::array<double, AgentT::statistic_names.size()> sums_{};

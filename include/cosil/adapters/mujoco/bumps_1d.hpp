@@ -46,6 +46,8 @@ class Bumps1D {
     std::array<float, 4> normalised() const {
       return {float(x_g) / max_cell, float(theta) / 2.0f, float(x_b1) / max_cell, float(x_b2) / max_cell};
     }
+    /// What an asymmetric critic reads: the normalised vector (cosil/core/state_features.hpp).
+    std::array<float, 4> features() const { return normalised(); }
   };
 
   // §1.1 constants.

@@ -46,6 +46,11 @@ class Bumps2D {
     std::array<float, 7> normalised() const {
       return {x_g / 3.0f, y_g / 3.0f, theta / 4.0f, x_b1 / 3.0f, y_b1 / 3.0f, x_b2 / 3.0f, y_b2 / 3.0f};
     }
+    /// What an asymmetric critic reads: the normalised vector and the two touched flags.
+    std::array<float, 9> features() const {
+      const auto n = normalised();
+      return {n[0], n[1], n[2], n[3], n[4], n[5], n[6], touched1 ? 1.0f : 0.0f, touched2 ? 1.0f : 0.0f};
+    }
   };
 
   struct Options {
