@@ -3,6 +3,7 @@
 # Needs the bench preset built and scripts/setup-debian.sh --bench. Output: JSON lines; tools/bench_table.py formats them.
 #   bench/run_side_by_side.sh            every table of docs/performance.md
 #   bench/run_side_by_side.sh methods    only the TD3 / DAgger rows, with the COSIL Car-Flag rows as this session's baseline
+#   bench/run_side_by_side.sh hybrids    only the BC+SAC / BC2SAC / ADV-Off rows, with SAC and COSIL as the baseline
 cd "$(dirname "$0")/.."
 B=./build/bench/bench/cosil-bench
 T=${TORCH_BENCH:-../shared/bench}
@@ -19,7 +20,20 @@ methods() {  # TD3 and DAgger beside bench/torch_method_update.py; COSIL on Car-
     done
   done; done
 }
+hybrids() {  # BC+SAC, BC2SAC (BC phase), ADV-Off beside bench/torch_method_update.py; SAC(-D) and COSIL as the baseline
+  for len in full mix; do for th in 1 2; do for case in car-flag bumps-1d; do
+    for m in cosil sac; do
+      $B update --method $m --case $case --lengths $len --threads $th --warmup 3 --iters 10
+      /usr/bin/python3 $T/torch_cosil_update.py --method $m --case $case --lengths $len --threads $th --warmup 3 --iters 10 --json
+    done
+    for m in bc+sac bc2sac adv-off; do
+      $B update --method $m --case $case --lengths $len --threads $th --warmup 3 --iters 10
+      /usr/bin/python3 bench/torch_method_update.py --method $m --case $case --lengths $len --threads $th --warmup 3 --iters 10 --json
+    done
+  done; done; done
+}
 if [ "${1:-all}" = methods ]; then methods; exit 0; fi
+if [ "${1:-all}" = hybrids ]; then hybrids; exit 0; fi
 for mem in lstm gru; do for len in full mix; do for th in 1 2; do
   $B sequence --memory $mem --lengths $len --threads $th --warmup 3 --iters 10
   /usr/bin/python3 $T/torch_sequence_model.py --memory $mem --lengths $len --threads $th --warmup 3 --iters 10
@@ -35,3 +49,4 @@ for th in 1 2; do
   /usr/bin/python3 $T/torch_cosil_update.py --case car-flag --memory gru --threads $th --warmup 3 --iters 10 --json
 done
 methods
+hybrids

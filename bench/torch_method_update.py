@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""PyTorch timing reference for one TD3 or DAgger update (docs/algorithms.md §2.7, §2.8), the computation of
-`cosil-bench update --method td3|dagger`, on a padded time-major batch of B whole episodes (vector observations).
+"""PyTorch timing reference for one TD3, DAgger, BC+SAC, BC2SAC or ADV-Off update (docs/algorithms.md §2.7-§2.11),
+the computation of `cosil-bench update --method td3|dagger|bc+sac|bc2sac|adv-off`, on a padded time-major batch of B
+whole episodes (vector observations).
 
 Networks as docs/algorithms.md §3.1-§3.4: history [ReLU(Linear(|A|->8))(prev action), ReLU(Linear(obs->32))(o)]
 -> LSTM(128) | GRU(128); actor [history, ReLU(Linear(obs->32))(o)] -> MLP [128, 128] -> |A| (TD3: tanh) or
@@ -10,6 +11,11 @@ MLP [128, 128] -> 1.
           -min(Q1, Q2) through the updated critic; actor Adam step; Polyak of both targets (tau 0.005)
   dagger  <D(mu_t, pi_t)> over the valid slots: cross-entropy (discrete) or the squared distance on tanh(m);
           one actor Adam step; no critic
+  bc+sac  SAC(-D): one actor pass, target with the target critic and -alpha log pi, critic Adam step, actor loss
+          <(1 - w) l_RL + w d> through the updated critic (w = 0.5), actor Adam step, Polyak, alpha step
+  bc2sac  the same in its BC phase (w = 1, alpha frozen); its SAC phase is bc+sac with w = 0
+  adv-off bc+sac with w_t = exp(-20 d_aux,t) from an auxiliary imitation head (MLP [128, 128] on the actor's
+          memory and shortcut), plus <d_aux>
 PyTorch computes every padded step; masks restrict the losses to the valid ones.
 
   /usr/bin/python3 bench/torch_method_update.py --method td3 --case car-flag --threads 2 --json
@@ -26,7 +32,7 @@ CASES = {  # obs dim, action dim, discrete, episode limit, gamma, lr
     "lunarlander-p": (5, 2, False, 160, 0.99, 3e-4),
 }
 ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-ap.add_argument("--method", choices=["td3", "dagger"], default="td3")
+ap.add_argument("--method", choices=["td3", "dagger", "bc+sac", "bc2sac", "adv-off"], default="td3")
 ap.add_argument("--case", choices=sorted(CASES), default="car-flag")
 ap.add_argument("--memory", choices=["lstm", "gru"], default="lstm")
 ap.add_argument("--lengths", choices=["full", "mix"], default="full")
@@ -39,6 +45,9 @@ ap.add_argument("--json", action="store_true")
 args = ap.parse_args()
 for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS"):
     os.environ[var] = str(args.threads)
+
+import copy  # noqa: E402
+import math  # noqa: E402
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
@@ -71,20 +80,28 @@ class Actor(nn.Module):
         super().__init__()
         self.history, self.shortcut, self.head = History(), nn.Linear(OBS, 32), mlp(H + 32, outputs)
 
+    def features(self, pa, o):  # the head's input [h_k, shortcut(o_k)]
+        return torch.cat([self.history(pa, o), torch.relu(self.shortcut(o))], -1)
+
     def forward(self, pa, o):
-        return self.head(torch.cat([self.history(pa, o), torch.relu(self.shortcut(o))], -1))
+        return self.head(self.features(pa, o))
 
 
 class Critic(nn.Module):
+    """continuous: shortcut on [o, a], heads -> 1; discrete: shortcut on o, heads -> |A|"""
+
     def __init__(self):
         super().__init__()
-        self.history, self.shortcut = History(), nn.Linear(OBS + A, 40)
-        self.q1, self.q2 = mlp(H + 40, 1), mlp(H + 40, 1)
+        self.history, self.shortcut = History(), nn.Linear(OBS + (0 if DISCRETE else A), 40)
+        out = A if DISCRETE else 1
+        self.q1, self.q2 = mlp(H + 40, out), mlp(H + 40, out)
 
-    def forward(self, pa, o, a):  # Q at every slot for actions a (T+1 or T slots)
-        h = self.history(pa, o)[: a.shape[0]]
-        x = torch.cat([h, torch.relu(self.shortcut(torch.cat([o[: a.shape[0]], a], -1)))], -1)
-        return self.q1(x).squeeze(-1), self.q2(x).squeeze(-1)
+    def forward(self, pa, o, a, slots=None):  # Q at the first `slots` slots (continuous: len(a)) for actions a
+        n = slots if a is None else a.shape[0]
+        h = self.history(pa, o)[:n]
+        x = torch.cat([h, torch.relu(self.shortcut(o[:n] if a is None else torch.cat([o[:n], a], -1)))], -1)
+        q1, q2 = self.q1(x), self.q2(x)
+        return (q1, q2) if DISCRETE else (q1.squeeze(-1), q2.squeeze(-1))
 
 
 rng = np.random.default_rng(args.seed)
@@ -116,7 +133,7 @@ if args.method == "td3":
         with torch.no_grad():
             nxt = torch.tanh(actor_t(b["pa"], b["o"]))[1:]
             nxt = torch.clamp(nxt + torch.clamp(0.2 * torch.randn_like(nxt), -0.5, 0.5), -1, 1)
-            q1, q2 = critic_t(b["pa"][1:], b["o"][1:], nxt)
+            q1, q2 = critic_t(b["pa"][1:], b["o"][1:], nxt)  # the target critic's memory from slot 1, as before
             y = b["r"] + GAMMA * (1 - b["d"]) * torch.min(q1, q2)
         q1, q2 = critic(b["pa"], b["o"], b["a"])
         loss_q = ((((q1 - y) ** 2) + ((q2 - y) ** 2)) * b["mask"]).sum() / b["n"]
@@ -135,7 +152,7 @@ if args.method == "td3":
             for tgt, src in ((critic_t, critic), (actor_t, actor)):
                 for tp, p in zip(tgt.parameters(), src.parameters()):
                     tp.mul_(1 - 0.005).add_(p, alpha=0.005)
-else:
+elif args.method == "dagger":
     actor = Actor(A if DISCRETE else 2 * A)
     opt_a = torch.optim.Adam(actor.parameters(), lr=LR)
 
@@ -150,6 +167,73 @@ else:
         opt_a.zero_grad()
         loss.backward()
         opt_a.step()
+
+else:  # the hybrids on SAC(-D)
+    actor = Actor(A if DISCRETE else 2 * A)
+    aux = mlp(H + 32, A if DISCRETE else 2 * A) if args.method == "adv-off" else None
+    critic = Critic()
+    critic_t = copy.deepcopy(critic).requires_grad_(False)
+    log_alpha = torch.zeros(1, requires_grad=True)
+    opt_a = torch.optim.Adam(list(actor.parameters()) + (list(aux.parameters()) if aux is not None else []), lr=LR)
+    opt_c, opt_l = torch.optim.Adam(critic.parameters(), lr=LR), torch.optim.Adam([log_alpha], lr=LR)
+    H_BAR = (0.0 if args.method == "adv-off" else 0.7) * math.log(A) if DISCRETE else -float(A)
+    alpha = [1.0]
+
+    def head(x, mu):  # the policy at every slot: R = log pi (SAC's regulariser), d = D(mu, pi), samples
+        if DISCRETE:
+            prob = torch.softmax(x, -1)
+            logp = torch.log(torch.clamp(prob, min=1e-8))
+            return dict(prob=prob, reg=(prob * logp).sum(-1), d=-logp.gather(-1, mu.unsqueeze(-1)).squeeze(-1))
+        mean, log_std = x[..., :A], torch.clamp(x[..., A:], -20, 2)
+        std = torch.exp(log_std)
+        u = mean + std * torch.randn_like(mean)
+        act = torch.tanh(u)
+        logp = (-0.5 * ((u - mean) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi) - torch.log(1 - act * act + 1e-6)).sum(-1)
+        return dict(act=act, reg=logp, d=((mu - torch.tanh(mean)) ** 2).mean(-1))
+
+    def expected_min_q(pi, q1, q2, rows):
+        q = torch.min(q1, q2)
+        return (pi["prob"][rows] * q).sum(-1) if DISCRETE else q
+
+    def update(b):
+        L = b["mask"].shape[0]
+        now, nxt = slice(0, L), slice(1, L + 1)
+        feats = actor.features(b["pa"], b["o"])
+        pi = head(actor.head(feats), b["mu"])
+        with torch.no_grad():
+            q1, q2 = critic_t(b["pa"][1:], b["o"][1:], None if DISCRETE else pi["act"][nxt], slots=L)
+            y = b["r"] + GAMMA * (1 - b["d"]) * (expected_min_q(pi, q1, q2, nxt) - alpha[0] * pi["reg"][nxt])
+        q1, q2 = critic(b["pa"], b["o"], None if DISCRETE else b["a"], slots=L)
+        if DISCRETE:
+            idx = b["a"].argmax(-1, keepdim=True)
+            q1, q2 = q1.gather(-1, idx).squeeze(-1), q2.gather(-1, idx).squeeze(-1)
+        loss_q = ((((q1 - y) ** 2) + ((q2 - y) ** 2)) * b["mask"]).sum() / b["n"]
+        opt_c.zero_grad()
+        loss_q.backward()
+        opt_c.step()
+        critic.requires_grad_(False)
+        q1, q2 = critic(b["pa"], b["o"], None if DISCRETE else pi["act"][now], slots=L)
+        l_rl = alpha[0] * pi["reg"][now] - expected_min_q(pi, q1, q2, now)
+        extra = 0
+        if args.method == "adv-off":
+            d_aux = head(aux(feats), b["mu"])["d"][now]
+            w, extra = torch.exp(-20.0 * d_aux.detach()), d_aux
+        else:
+            w = 0.5 if args.method == "bc+sac" else 1.0
+        loss_pi = (((1 - w) * l_rl + w * pi["d"][now] + extra) * b["mask"]).sum() / b["n"]
+        opt_a.zero_grad()
+        loss_pi.backward()
+        opt_a.step()
+        critic.requires_grad_(True)
+        with torch.no_grad():
+            for tp, p in zip(critic_t.parameters(), critic.parameters()):
+                tp.mul_(1 - 0.005).add_(p, alpha=0.005)
+        if args.method != "bc2sac":  # BC2SAC's alpha is frozen in its BC phase
+            stat = (pi["reg"][now].detach() * b["mask"]).sum() / b["n"]
+            opt_l.zero_grad()
+            (log_alpha.exp() * (-stat - H_BAR)).backward()
+            opt_l.step()
+            alpha[0] = log_alpha.exp().item()
 
 batches = [batch() for _ in range(args.warmup + args.iters)]
 for b in batches[: args.warmup]:
