@@ -2,10 +2,11 @@
 //
 // The environment is the two-step cue task: a cue (left or right) is shown at t = 0 and hidden at t = 1,
 // where the agent must act on it. A memoryless policy cannot do better than chance; the state expert,
-// which reads the true state, always succeeds. This program checks the concepts at compile time and
-// plays both for 1000 episodes.
+// which reads the true state, always succeeds. This program checks the concepts at compile time, the
+// environment and its expert at run time (cosil::check_env), and plays both for 1000 episodes.
 #include <cstdio>
 
+#include "cosil/core/check_env.hpp"
 #include "cosil/cosil.hpp"
 
 struct CueEnv {
@@ -51,6 +52,10 @@ int main() {
   cosil::Rng rng(0);
   auto expert = [](const CueEnv::State& cue) { return cue; };
   static_assert(cosil::Expert<decltype(expert), CueEnv>);
+  // the rules the training loop relies on: finite values, flags, seeding, the expert's actions in the space
+  const cosil::EnvReport report = cosil::check_env(env, expert, rng);
+  std::printf("check_env: %s", report.text().c_str());
+  if (!report.ok()) return 1;
 
   const double random = success_rate(
       env, [](const CueEnv&, cosil::Rng& r) { return CueEnv::ActionSpace::sample(r); }, 1000, rng);

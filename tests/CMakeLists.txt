@@ -53,9 +53,9 @@ cosil_add_compile_fail_test(cf_dagger_on_plain_env compile_fail/dagger_on_plain_
 cosil_add_test(test_nn nn/test_fixtures.cpp nn/test_gradcheck.cpp nn/test_serialize.cpp nn/test_packed.cpp)
 
 cosil_add_test(test_replay replay/test_episode_replay.cpp)
-cosil_add_test(test_envs envs/test_car_flag.cpp envs/test_minigrid.cpp)
+cosil_add_test(test_envs envs/test_car_flag.cpp envs/test_minigrid.cpp envs/test_check_env.cpp)
 cosil_add_test(test_learner learner/test_learner.cpp learner/test_update_reference.cpp learner/test_methods.cpp learner/test_policy.cpp
-               learner/test_hybrids.cpp learner/test_asymmetric.cpp)
+               learner/test_hybrids.cpp learner/test_asymmetric.cpp learner/test_guard.cpp)
 # The allocation test replaces the global operator new; AddressSanitizer replaces it too, so the test is built
 # only without sanitizers (it runs in the README's test command and in CI's first stage).
 if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")

@@ -76,8 +76,7 @@ template <class Env, class ExpertT, class AgentT>
 int train_with(const RunOptions& o) {
   AgentT agent = AgentT::template for_env<Env>(o.learner, o.train.seed);
   Env env, eval_env;
-  std::filesystem::create_directories(o.train.out);
-  write_run_config(o);
+  write_run_config(o);  // the folder exists and is locked (main.cpp)
   auto go = [&](auto& trainer) {
     std::printf("cosil train: %s, %s, memory %s, seed %llu, %ld env steps, %d thread(s) -> %s\n", o.domain.c_str(),
                 o.method.c_str(), o.memory.c_str(), static_cast<unsigned long long>(o.train.seed), trainer.total_env_steps(),
@@ -88,6 +87,11 @@ int train_with(const RunOptions& o) {
                 r.wall_seconds > 0 ? r.updates / r.wall_seconds : 0.0, r.final_eval.mean_return, r.final_eval.success_rate,
                 r.best_eval.success_rate, r.best_eval.env_steps);
     std::printf("results: %s/progress.csv, summary.json, policy.cosil\n", o.train.out.string().c_str());
+    if (!r.stopped.empty()) {
+      std::fprintf(stderr, "cosil train: stopped: %s; the results so far and the last good policy.cosil and checkpoint.cosil "
+                           "are kept in %s\n", r.stopped.c_str(), o.train.out.string().c_str());
+      return 3;
+    }
     return r.interrupted ? 130 : 0;
   };
   if constexpr (AgentT::needs_expert) {

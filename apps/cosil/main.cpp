@@ -84,7 +84,8 @@ std::string flag_of(const char* field) {
 }
 
 /// Every option `cosil train` accepts: the program's fields, the learner's and the trainer's (generated from
-/// visit_fields), and three conveniences: --lr (actor and critic), --batch (batch-episodes), --alpha MODE.
+/// visit_fields), three conveniences: --lr (actor and critic), --batch (batch-episodes), --alpha MODE, and the
+/// flag --overwrite.
 std::map<std::string, std::string> train_options(RunOptions& o) {
   std::map<std::string, std::string> allowed;
   auto add = [&](const char* name, const auto&, const char* help) { allowed[flag_of(name)] = help; };
@@ -94,7 +95,8 @@ std::map<std::string, std::string> train_options(RunOptions& o) {
   allowed["lr"] = "learning rate of actor and critic (sets actor-lr and critic-lr)";
   allowed["batch"] = "the same as --batch-episodes";
   allowed["alpha"] = "adaptive | fixed:VALUE | linear | exponential (sets alpha-mode and alpha-fixed)";
-  allowed["out"] = "run folder (default runs/DOMAIN-METHOD-SEED)";
+  allowed["out"] = "run folder (default runs/DOMAIN-METHOD-SEED); refused if it holds a run or another run is writing it";
+  allowed["overwrite"] = "(no value) replace the run already in --out";
   return allowed;
 }
 
@@ -128,7 +130,7 @@ void set_from(const Args& a, const std::string& flag, T& field) {
 
 int train(int argc, char** argv) {
   RunOptions o;
-  const Args a(argc, argv, 2, train_options(o));
+  const Args a(argc, argv, 2, train_options(o), {"overwrite"});
   if (a.help()) {
     std::printf("%s", train_help().c_str());
     return 0;
@@ -178,6 +180,9 @@ int train(int argc, char** argv) {
   as_flags([&] { l.validate(); });
   as_flags([&] { t.validate(); });
   nn::set_num_threads(o.threads);
+  // one run per folder: the lock first (a second run on it is refused), then the check for an old run's files
+  const RunFolderLock lock(t.out);
+  require_fresh_run_folder(t.out, a.has("overwrite"));
   int rc = 0;
   as_flags([&] { rc = d.train(o); });  // the learner's own checks (--divergence-form for its method, ...)
   return rc;

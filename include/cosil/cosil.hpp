@@ -6,5 +6,6 @@
 #include "cosil/core/error.hpp"
 #include "cosil/core/rng.hpp"
 #include "cosil/core/spaces.hpp"
+#include "cosil/core/state_features.hpp"
 #include "cosil/core/step.hpp"
 #include "cosil/core/version.hpp"

@@ -57,4 +57,22 @@ sed -i '/^colour=/d; s/^gamma=.*/gamma=ninety/' "$dir/bad/run.cfg"
 expect_refusal "key 'gamma' has a malformed value 'ninety'" "$cosil" eval --run "$dir/bad"
 sed -i '/^gamma=/d' "$dir/bad/run.cfg"
 expect_refusal "missing key 'gamma'" "$cosil" eval --run "$dir/bad"
+# one run per folder: an old run is kept unless --overwrite; a live run's folder is refused; a killed run's lock
+# is stale and taken over; a folder that cannot be created is named
+expect_refusal "already holds a run (run.cfg)" "$cosil" train "${tiny[@]}" --out "$dir/cosil-lstm"
+"$cosil" train "${tiny[@]}" --out "$dir/cosil-lstm" --overwrite >/dev/null || fail "--overwrite is refused"
+echo "ok: --overwrite replaces a finished run"
+passed=$((passed + 1))
+"$cosil" train --domain car-flag --iterations 100000 --out "$dir/live" >/dev/null 2>&1 &
+live=$!
+for _ in $(seq 100); do [ -f "$dir/live/.lock" ] && break; sleep 0.1; done
+[ -f "$dir/live/.lock" ] || fail "a training run holds no lock"
+expect_refusal "is in use by process $live" "$cosil" train "${tiny[@]}" --out "$dir/live"
+kill -9 $live
+wait $live 2>/dev/null || true
+"$cosil" train "${tiny[@]}" --out "$dir/live" --overwrite >/dev/null || fail "the lock of a run killed by SIGKILL is not taken over"
+[ ! -f "$dir/live/.lock" ] || fail "a finished run leaves its lock"
+echo "ok: a killed run's stale lock is taken over, and a finished run releases its lock"
+passed=$((passed + 1))
+expect_refusal "cannot create the run folder $dir/cosil-lstm/run.cfg/sub" "$cosil" train "${tiny[@]}" --out "$dir/cosil-lstm/run.cfg/sub"
 echo "program checks: $passed passed, 0 failed"

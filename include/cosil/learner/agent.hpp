@@ -12,7 +12,9 @@
 //   * persistence: `save_policy` (the deployable actor, read back by cosil::Policy), `save_checkpoint` and
 //     `load_checkpoint`;
 //   * `statistic_names`: the columns its update reports, in order (the run record's header is known before
-//     the first update).
+//     the first update);
+//   * `non_finite_parameter()`: the name of a parameter holding a NaN or an infinity, empty if none (the loop's
+//     guard stops a diverged run with it, cosil/train/trainer.hpp).
 // On-policy methods (PPO, ADV-On) satisfy the same concept; they bring their own rollout storage and report
 // `sampling = Sampling::on_policy`.
 #pragma once
@@ -91,6 +93,7 @@ concept Agent = requires(A& agent, const A& const_agent, typename A::ActingState
   { agent.update(batch) } -> std::same_as<Statistics>;
   agent.reserve(1);
   agent.set_progress(n, n);
+  { const_agent.non_finite_parameter() } -> std::convertible_to<std::string_view>;
   const_agent.save_policy(path);
   const_agent.save_checkpoint(path);
   agent.load_checkpoint(path);

@@ -87,6 +87,8 @@ class Dagger {
   const LearnerConfig& config() const { return config_; }
   long updates() const { return updates_; }
   const nn::ParameterList<S>& actor_parameters() const { return actor_params_; }
+  /// The first parameter holding a NaN or an infinity, by name; empty when all are finite.
+  std::string_view non_finite_parameter() const { return nn::first_non_finite(actor_params_); }
 
   void reserve(int observation_slots) { reserved_ = std::max(reserved_, observation_slots); }
   void set_progress(long, long) {}

@@ -176,6 +176,12 @@ class Learner {
   const nn::ParameterList<S>& target_parameters() const { return target_params_; }
   /// ADV-Off's auxiliary imitation head (empty for the other methods).
   const nn::ParameterList<S>& auxiliary_parameters() const { return auxiliary_params_; }
+  /// The first parameter (or log α) holding a NaN or an infinity, by name; empty when all are finite.
+  std::string_view non_finite_parameter() const {
+    for (const auto* list : {&actor_params_, &auxiliary_params_, &critic_params_, &target_params_})
+      if (const auto name = nn::first_non_finite(*list); !name.empty()) return name;
+    return std::isfinite(static_cast<double>(log_alpha_.value(0, 0))) ? std::string_view{} : std::string_view{"log_alpha"};
+  }
   /// Features of the true state the critic reads (critic_input = history+state); 0 for the history-only critic.
   int critic_state_size() const { return critic_.state_size(); }
   /// BC2SAC: true during the pure-BC phase; the environment step count at which it ended (−1 before).

@@ -92,6 +92,12 @@ class Td3 {
   const nn::ParameterList<S>& critic_parameters() const { return critic_params_; }
   const nn::ParameterList<S>& actor_target_parameters() const { return actor_target_params_; }
   const nn::ParameterList<S>& critic_target_parameters() const { return critic_target_params_; }
+  /// The first parameter holding a NaN or an infinity, by name; empty when all are finite.
+  std::string_view non_finite_parameter() const {
+    for (const auto* list : {&actor_params_, &critic_params_, &actor_target_params_, &critic_target_params_})
+      if (const auto name = nn::first_non_finite(*list); !name.empty()) return name;
+    return {};
+  }
   /// Features of the true state the critic reads (critic_input = history+state); 0 for the history-only critic.
   int critic_state_size() const { return critic_.state_size(); }
 

@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "cosil/core/error.hpp"
@@ -58,6 +59,15 @@ ParameterList<S> parameters_of(Net& net, const std::string& prefix = "") {
   ParameterList<S> list;
   net.for_each_parameter(prefix, [&](const std::string& name, Parameter<S>& p) { list.push_back({name, &p}); });
   return list;
+}
+
+/// The name of the first parameter of `list` holding a NaN or an infinity (empty: all finite). The training loop's
+/// guard calls it after every update; a non-finite gradient shows up as the parameter its Adam step corrupted.
+template <class S>
+std::string_view first_non_finite(const ParameterList<S>& list) {
+  for (const auto& ref : list)
+    if (!ref.parameter->value.allFinite()) return ref.name;
+  return {};
 }
 
 template <class S>

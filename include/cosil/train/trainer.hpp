@@ -18,6 +18,10 @@
 //   policy.cosil  the actor's parameters (deployable); checkpoint.cosil  actor, critics, target, log α
 // A progress line goes to the terminal when stderr is one. SIGINT (Ctrl-C) ends the run cleanly: the
 // current episode is dropped, the results so far and a final checkpoint are written.
+// The guard: a non-finite statistic (loss, α, ...) or parameter after an update, or a non-finite observation or
+// reward from the environment, stops the run at once with TrainResult::stopped naming the quantity, the update
+// (or environment step) and the method; the last good policy.cosil / checkpoint.cosil and the rows so far stay,
+// and summary.json records the reason ("stopped"). Nothing is written from the corrupt networks.
 #pragma once
 
 #include <atomic>
@@ -27,6 +31,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <type_traits>
@@ -42,6 +47,8 @@
 #include "cosil/replay/episode_replay.hpp"
 #include "cosil/train/config.hpp"
 #include "cosil/train/rollout.hpp"
+#include "cosil/train/run_folder.hpp"
+#include "cosil/train/run_record.hpp"
 
 #ifndef COSIL_BUILD_FLAGS
 #define COSIL_BUILD_FLAGS "unknown"
@@ -64,6 +71,7 @@ struct TrainResult {
   long env_steps = 0, episodes = 0, updates = 0;
   double wall_seconds = 0;
   bool interrupted = false;
+  std::string stopped;  ///< why the guard stopped the run (empty: it was not stopped)
 };
 
 namespace detail {
@@ -138,34 +146,38 @@ class Trainer {
 
   TrainResult run() {
     namespace fs = std::filesystem;
-    if (!config_.out.empty()) fs::create_directories(config_.out);
+    std::optional<RunFolderLock> lock;  // one run per folder (cosil/train/run_folder.hpp)
+    if (!config_.out.empty()) lock.emplace(config_.out);
     auto& stop = detail::interrupt_flag();
     stop.store(false);
     auto previous = std::signal(SIGINT, detail::cosil_on_sigint);
     start_ = now();
     terminal_ = config_.progress_line && ::isatty(STDERR_FILENO);
 
+    const auto halted = [&] { return stop.load() || !result_.stopped.empty(); };
     // warm-up: uniform-random episodes, then one burst of updates
-    while (env_steps_ < static_cast<long>(config_.warmup_episodes) * limit_ && env_steps_ < total_ && !stop.load()) collect(true);
-    if (!stop.load()) run_updates(static_cast<long>(std::floor(static_cast<double>(env_steps_) * config_.updates_per_step)));
-    maybe_evaluate();
+    while (env_steps_ < static_cast<long>(config_.warmup_episodes) * limit_ && env_steps_ < total_ && !halted()) collect(true);
+    if (!halted()) run_updates(static_cast<long>(std::floor(static_cast<double>(env_steps_) * config_.updates_per_step)));
+    if (!halted()) maybe_evaluate();
     long iteration = 0;
-    while (env_steps_ < total_ && !stop.load()) {
+    while (env_steps_ < total_ && !halted()) {
       const int length = collect(false);
-      if (stop.load()) break;
+      if (halted()) break;
       learner_.set_progress(env_steps_, total_);
       run_updates(std::max(1L, static_cast<long>(std::ceil(config_.updates_per_step * length))));
+      if (halted()) break;
       ++iteration;
       maybe_evaluate();
       if (iteration % config_.checkpoint_interval == 0 && env_steps_ * 20 > total_) checkpoint();
     }
     result_.interrupted = stop.load();
-    if (result_.evaluations.empty() || result_.evaluations.back().env_steps != env_steps_) evaluate_now();
+    const bool sound = result_.stopped.empty();  // a stopped run's networks are not evaluated nor saved
+    if (sound && (result_.evaluations.empty() || result_.evaluations.back().env_steps != env_steps_)) evaluate_now();
     result_.env_steps = env_steps_;
     result_.episodes = episodes_;
     result_.updates = updates_;
     result_.wall_seconds = now() - start_;
-    checkpoint();
+    if (sound) checkpoint();
     write_summary();
     if (terminal_) std::fprintf(stderr, "\n");
     std::signal(SIGINT, previous);
@@ -209,6 +221,7 @@ class Trainer {
   /// One episode (uniform-random or the agent's training policy), stored whole; returns its length.
   int collect(bool random) {
     auto obs = env_.reset(rng_);
+    if (!environment_sound(obs, 0.0, 0)) return 0;
     episode_.begin(obs, labels_(env_));
     record_state();
     auto state = learner_.initial_state();
@@ -219,6 +232,7 @@ class Trainer {
       const auto a = random ? rollout::UniformRandom{}(learner_, state, obs, rng_) : policy(learner_, state, obs, rng_);
       st = env_.step(a);
       ++steps;
+      if (!environment_sound(st.observation, st.reward, steps)) return steps;  // the episode is dropped
       episode_.record(a, st.reward, st.terminated, st.observation, labels_(env_));
       record_state();
       obs = st.observation;
@@ -238,11 +252,45 @@ class Trainer {
       else replay_.sample(config_.batch_episodes, rng_, batch_);
       const Statistics s = learner_.update(batch_);
       require(s.size() == static_cast<int>(K), "statistics of an update", s.size(), "differ from the method's statistic_names");
+      ++updates_;
+      if (!guard(s)) return;
       for (std::size_t k = 0; k < K; ++k) sums_[k] += s[static_cast<int>(k)].value;
       ++sum_count_;
-      ++updates_;
       if (terminal_ && (updates_ % 20 == 0)) progress_line();
     }
+  }
+
+  /// False (and the run stopped, naming what) when an update produced a non-finite statistic or parameter.
+  bool guard(const Statistics& s) {
+    for (int k = 0; k < s.size(); ++k)
+      if (!std::isfinite(s[k].value)) {
+        result_.stopped = detail::concat("non-finite ", s[k].name, " = ", s[k].value, " at update ", updates_, " (method ",
+                                         AgentT::method, ")");
+        return false;
+      }
+    if (const std::string_view p = learner_.non_finite_parameter(); !p.empty()) {
+      result_.stopped = detail::concat("non-finite parameter ", p, " after update ", updates_, " (method ", AgentT::method, ")");
+      return false;
+    }
+    return true;
+  }
+
+  /// False (and the run stopped, naming the step) when the environment returned a non-finite observation or
+  /// reward; `t` is the step within the episode (0: the reset).
+  template <class Observation>
+  bool environment_sound(const Observation& o, double reward, int t) {
+    const auto where = [&] { return detail::concat(" at environment step ", env_steps_ + t, " (episode ", episodes_ + 1, ", t = ", t, ")"); };
+    if constexpr (std::is_floating_point_v<typename Observation::value_type>)
+      for (std::size_t j = 0; j < o.size(); ++j)
+        if (!std::isfinite(o[j])) {
+          result_.stopped = detail::concat("non-finite observation[", j, "] = ", o[j], where());
+          return false;
+        }
+    if (!std::isfinite(reward)) {
+      result_.stopped = detail::concat("non-finite reward = ", reward, where());
+      return false;
+    }
+    return true;
   }
 
   void maybe_evaluate() {
@@ -314,6 +362,7 @@ class Trainer {
       << ",\n  \"env_steps_per_second\": " << detail::format_double(wall > 0 ? result_.env_steps / wall : 0.0)
       << ",\n  \"replay_bytes_per_transition\": " << detail::format_double(replay_.bytes_per_transition())
       << ",\n  \"interrupted\": " << (result_.interrupted ? "true" : "false")
+      << ",\n  \"stopped\": " << (result_.stopped.empty() ? std::string("null") : record::json(result_.stopped))
       << ",\n  \"final_eval\": " << eval_json(result_.final_eval) << ",\n  \"best_eval\": " << eval_json(result_.best_eval) << "\n}\n";
     const std::string text = j.str();
     io::write_atomically(config_.out / "summary.json", std::vector<unsigned char>(text.begin(), text.end()));

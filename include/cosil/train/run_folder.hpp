@@ -1,0 +1,101 @@
+// cosil/train/run_folder.hpp — one run per folder. A training run holds `DIR/.lock` (its process id) while it
+// writes DIR; a second run on the same folder is refused naming the owner, and a lock whose process is gone
+// (the run was killed, even by SIGKILL) is stale and taken over. The program also refuses to start over a
+// folder that already holds a run's files unless told to overwrite (cosil train --overwrite).
+#pragma once
+
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <sys/types.h>
+#include <system_error>
+#include <unistd.h>
+#include <vector>
+
+#include "cosil/core/error.hpp"
+#include "cosil/core/io.hpp"
+
+namespace cosil {
+
+/// The files a run writes into its folder (cosil/train/trainer.hpp, the program's run.cfg).
+inline constexpr const char* run_files[] = {"run.cfg", "progress.csv", "summary.json", "policy.cosil", "checkpoint.cosil"};
+
+/// Creates `dir` (and its parents), naming the path when it cannot.
+inline void create_run_folder(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir))
+    throw IoError("cannot create the run folder " + dir.string() + ": " + (ec ? ec.message() : "not a directory"));
+}
+
+/// Refuses a folder holding any run file unless `overwrite`; with it, removes them, so that nothing of the old
+/// run is mistaken for the new one's.
+inline void require_fresh_run_folder(const std::filesystem::path& dir, bool overwrite) {
+  for (const char* f : run_files) {
+    const auto path = dir / f;
+    if (!std::filesystem::exists(path)) continue;
+    if (!overwrite)
+      throw Error("--out " + dir.string() + " already holds a run (" + f + "); pass --overwrite to replace it, or choose another folder");
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+    if (ec) throw IoError("cannot remove " + path.string() + ": " + ec.message());
+  }
+}
+
+/// Holds `dir/.lock` for this process while alive. Re-entrant: a lock this process already holds is shared
+/// (the program locks the folder before writing run.cfg, the trainer again while it trains).
+class RunFolderLock {
+ public:
+  explicit RunFolderLock(const std::filesystem::path& dir) : path_(dir / ".lock") {
+    create_run_folder(dir);
+    // the pid goes into a private file first, which link() then puts in place atomically: a lock is never seen
+    // without its owner's pid
+    const std::string pid = std::to_string(::getpid());
+    const auto mine = dir / (".lock." + pid);
+    io::write_atomically(mine, std::vector<unsigned char>(pid.begin(), pid.end()));
+    struct Remove {
+      std::filesystem::path p;
+      ~Remove() { ::unlink(p.c_str()); }
+    } remove_mine{mine};
+    for (int attempt = 0; attempt < 3; ++attempt) {
+      if (::link(mine.c_str(), path_.c_str()) == 0) {
+        owner_ = true;
+        return;
+      }
+      if (errno != EEXIST) throw IoError("cannot create the lock file " + path_.string() + ": " + std::strerror(errno));
+      const long holder = read_pid();
+      if (holder == static_cast<long>(::getpid())) return;  // ours already
+      if (holder > 0 && alive(holder))
+        throw Error("run folder " + dir.string() + " is in use by process " + std::to_string(holder) + " (" + path_.string() +
+                    "); wait for it to end, or choose another --out");
+      ::unlink(path_.c_str());  // stale (its process is gone) or unreadable: take it over
+    }
+    throw IoError("cannot take the lock file " + path_.string() + " (another process keeps creating it)");
+  }
+  ~RunFolderLock() {
+    if (owner_) ::unlink(path_.c_str());
+  }
+  RunFolderLock(const RunFolderLock&) = delete;
+  RunFolderLock& operator=(const RunFolderLock&) = delete;
+
+ private:
+  long read_pid() const {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path_, ec)) return -1;
+    try {
+      const auto bytes = io::read_all(path_);
+      const std::string text(bytes.begin(), bytes.end());
+      return text.empty() ? -1 : std::stol(text);
+    } catch (const std::exception&) {
+      return -1;  // unreadable: stale
+    }
+  }
+  static bool alive(long pid) { return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM; }
+
+  std::filesystem::path path_;
+  bool owner_ = false;
+};
+
+}  // namespace cosil

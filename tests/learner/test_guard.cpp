@@ -1,0 +1,147 @@
+// The training loop's guard (cosil/train/trainer.hpp): a non-finite observation or reward from the environment,
+// or an update that diverges, stops the run naming what, where and which method; the rows so far and the last
+// good checkpoint stay, and summary.json records why. And one run per folder (cosil/train/run_folder.hpp).
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <string>
+
+#include "core/toy_envs.hpp"
+#include "learner/micro.hpp"
+#include "cosil/core/io.hpp"
+#include "cosil/learner/learner.hpp"
+#include "cosil/train/run_folder.hpp"
+#include "cosil/train/trainer.hpp"
+
+using namespace cosil;
+
+namespace {
+/// The cue task, whose reward turns NaN (or its observation +inf, or its observation a finite 1e38 that overflows
+/// the networks' products) from the `from`-th episode on.
+struct BrokenCueEnv : test::CueEnv {
+  enum Fault { nan_reward, inf_observation, huge_observation };
+  int from = 30, episodes = 0;
+  Fault fault = nan_reward;
+  ObservationSpace::Observation reset(Rng& rng) {
+    ++episodes;
+    return test::CueEnv::reset(rng);
+  }
+  Step<ObservationSpace::Observation> step(const int& action) {
+    auto st = test::CueEnv::step(action);
+    if (episodes >= from) {
+      if (fault == inf_observation) st.observation[1] = std::numeric_limits<float>::infinity();
+      else if (fault == huge_observation) st.observation[1] = 1e38f;
+      else st.reward = std::nan("");
+    }
+    return st;
+  }
+};
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("cosil_test_guard_" + name);
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+std::string text_of(const std::filesystem::path& p) {
+  const auto bytes = io::read_all(p);
+  return {bytes.begin(), bytes.end()};
+}
+using Cosil = Learner<CrossEntropy, Discrete<2>, memory::Lstm<8>>;
+}  // namespace
+
+TEST_CASE("a non-finite reward or observation stops the run naming the environment step", "[train][guard]") {
+  for (const bool observation : {false, true}) {
+    const auto dir = fresh_dir(observation ? "observation" : "reward");
+    Cosil agent = Cosil::for_env<test::CueEnv>(test::small_config(), 0);
+    BrokenCueEnv env, eval_env;
+    env.fault = observation ? BrokenCueEnv::inf_observation : BrokenCueEnv::nan_reward;
+    TrainConfig t = test::micro_train(100, 0, 5, 5);
+    t.out = dir;
+    t.checkpoint_interval = 1;
+    Trainer trainer(agent, env, eval_env, &test::cue_expert, t);
+    const TrainResult r = trainer.run();
+    INFO(r.stopped);
+    CHECK_THAT(r.stopped, Catch::Contains(observation ? "non-finite observation[1] = inf" : "non-finite reward = nan"));
+    CHECK_THAT(r.stopped, Catch::Contains("(episode 30, t = 1)"));
+    CHECK(r.env_steps == 29 * 2);  // the broken episode is not kept
+    CHECK_THAT(text_of(dir / "summary.json"), Catch::Contains("\"stopped\": \"non-finite"));
+    CHECK(std::filesystem::exists(dir / "progress.csv"));
+    CHECK(!std::filesystem::exists(dir / ".lock"));
+    std::filesystem::remove_all(dir);
+  }
+}
+
+TEST_CASE("an update that diverges stops the run naming the quantity, the update and the method; the last good "
+          "checkpoint stays", "[train][guard]") {
+  const auto dir = fresh_dir("diverge");
+  LearnerConfig c = test::small_config();
+  c.actor_lr = c.critic_lr = 1e25;  // the first Adam steps move every weight by ≈ 1e25: the values overflow
+  Cosil agent = Cosil::for_env<test::CueEnv>(c, 0);
+  test::CueEnv env, eval_env;
+  TrainConfig t = test::micro_train(50, 0, 1, 5);
+  t.out = dir;
+  t.warmup_episodes = 2;
+  t.checkpoint_interval = 1;
+  Trainer trainer(agent, env, eval_env, &test::cue_expert, t);
+  const TrainResult r = trainer.run();
+  INFO(r.stopped);
+  CHECK_THAT(r.stopped, Catch::Contains("non-finite"));
+  CHECK_THAT(r.stopped, Catch::Contains("update "));
+  CHECK_THAT(r.stopped, Catch::Contains("(method cosil)"));
+  CHECK(r.updates < 50);
+  CHECK_THAT(text_of(dir / "summary.json"), Catch::Contains("\"stopped\": \"non-finite"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a divergence in the middle of a run keeps the policy and checkpoint of before it", "[train][guard]") {
+  const auto dir = fresh_dir("overflow");
+  Cosil agent = Cosil::for_env<test::CueEnv>(test::small_config(), 0);
+  BrokenCueEnv env, eval_env;
+  env.fault = BrokenCueEnv::huge_observation;  // finite, so the environment check lets it through
+  TrainConfig t = test::micro_train(100, 0, 5, 5);
+  t.out = dir;
+  t.checkpoint_interval = 1;  // a checkpoint after every iteration before the fault
+  Trainer trainer(agent, env, eval_env, &test::cue_expert, t);
+  const TrainResult r = trainer.run();
+  INFO(r.stopped);
+  CHECK_THAT(r.stopped, Catch::Contains("non-finite "));
+  CHECK_THAT(r.stopped, Catch::Contains(" update "));
+  CHECK_THAT(r.stopped, Catch::Contains("(method cosil)"));
+  CHECK(agent.non_finite_parameter() != "");  // the update ran: the networks in memory are corrupt...
+  Cosil saved = Cosil::for_env<test::CueEnv>(test::small_config(), 1);
+  nn::load_parameters(dir / "policy.cosil", saved.actor_parameters());
+  saved.load_checkpoint(dir / "checkpoint.cosil");
+  CHECK(saved.non_finite_parameter().empty());  // ...the files hold the last good ones
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("one run per folder: a held lock refuses a second run, a stale one is taken over", "[train][folder]") {
+  const auto dir = fresh_dir("lock");
+  {
+    RunFolderLock first(dir);
+    CHECK(std::filesystem::exists(dir / ".lock"));
+    RunFolderLock again(dir);  // the same process: shared
+    // a lock held by another live process (pid 1 is always alive)
+    std::filesystem::remove(dir / ".lock");
+    io::write_atomically(dir / ".lock", std::vector<unsigned char>{'1'});
+    CHECK_THROWS_WITH(RunFolderLock(dir), Catch::Contains("is in use by process 1"));
+  }
+  // a lock whose process is gone (a pid above the kernel's maximum) is stale
+  io::write_atomically(dir / ".lock", std::vector<unsigned char>{'9', '9', '9', '9', '9', '9', '9', '9'});
+  {
+    RunFolderLock taken(dir);
+    CHECK(text_of(dir / ".lock") == std::to_string(::getpid()));
+  }
+  CHECK(!std::filesystem::exists(dir / ".lock"));
+  // a folder that cannot be created is named
+  io::write_atomically(dir / "file", std::vector<unsigned char>{'x'});
+  CHECK_THROWS_WITH(RunFolderLock(dir / "file" / "run"), Catch::Contains("cannot create the run folder " + (dir / "file" / "run").string()));
+  // an old run's files are kept unless overwrite
+  io::write_atomically(dir / "summary.json", std::vector<unsigned char>{'{', '}'});
+  CHECK_THROWS_WITH(require_fresh_run_folder(dir, false), Catch::Contains("already holds a run (summary.json)"));
+  require_fresh_run_folder(dir, true);
+  CHECK(!std::filesystem::exists(dir / "summary.json"));
+  std::filesystem::remove_all(dir);
+}
