@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "cosil/adapters/mujoco/bumps_1d.hpp"
+#include "cosil/core/check_env.hpp"
 #include "cosil/adapters/mujoco/bumps_2d.hpp"
 
 using namespace cosil;
@@ -420,4 +421,18 @@ TEST_CASE("MuJoCo layer: compile errors, missing names and divergence become cle
   Bumps1D a, b;
   CHECK(a.model() == b.model());
   CHECK(a.data() != b.data());
+}
+
+TEST_CASE("check_env passes Bumps-1D and Bumps-2D with their experts", "[mujoco][check_env]") {
+  Rng rng(7);
+  Bumps1D one;
+  mujoco::Bumps1DExpert one_expert;
+  auto r = check_env(one, one_expert, rng);
+  INFO(r.text());
+  CHECK(r.ok());
+  Bumps2D two;
+  mujoco::Bumps2DExpert two_expert;
+  r = check_env(two, two_expert, rng);
+  INFO(r.text());
+  CHECK(r.ok());
 }

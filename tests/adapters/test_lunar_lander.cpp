@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "cosil/adapters/box2d/lunar_lander.hpp"
+#include "cosil/core/check_env.hpp"
 
 using namespace cosil;
 using box2d::LunarLanderP;
@@ -211,4 +212,17 @@ TEST_CASE("LunarLander: the heuristic expert's returns at the 1000- and 160-step
   CHECK(r160.mean == Approx(159.0).margin(15.0));
   CHECK(r160.truncated == 100);
   CHECK(r160.sd > 5.0);  // episodes differ: terrain and push are random
+}
+
+TEST_CASE("check_env passes LunarLander-P and -V with the heuristic expert", "[box2d][check_env]") {
+  Rng rng(8);
+  LunarLanderP p;
+  LunarLanderV v;
+  box2d::LunarLanderHeuristic expert;
+  auto r = check_env(p, expert, rng);
+  INFO(r.text());
+  CHECK(r.ok());
+  r = check_env(v, expert, rng);
+  INFO(r.text());
+  CHECK(r.ok());
 }
