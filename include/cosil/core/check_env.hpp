@@ -57,6 +57,8 @@ struct Reporter {
   void note(const std::string& kind, std::string message) { add(report.notes, kind, std::move(message)); }
 };
 
+/// "observation[j] = v" for the first non-finite value of a floating-point observation; empty otherwise (also
+/// the training loop's guard, cosil/train/trainer.hpp).
 template <class Observation>
 std::string first_non_finite(const Observation& o) {
   if constexpr (std::is_floating_point_v<typename Observation::value_type>)

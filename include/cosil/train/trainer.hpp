@@ -38,6 +38,7 @@
 #include <unistd.h>
 #include <vector>
 
+#include "cosil/core/check_env.hpp"
 #include "cosil/core/concepts.hpp"
 #include "cosil/core/io.hpp"
 #include "cosil/core/state_features.hpp"
@@ -280,12 +281,10 @@ class Trainer {
   template <class Observation>
   bool environment_sound(const Observation& o, double reward, int t) {
     const auto where = [&] { return detail::concat(" at environment step ", env_steps_ + t, " (episode ", episodes_ + 1, ", t = ", t, ")"); };
-    if constexpr (std::is_floating_point_v<typename Observation::value_type>)
-      for (std::size_t j = 0; j < o.size(); ++j)
-        if (!std::isfinite(o[j])) {
-          result_.stopped = detail::concat("non-finite observation[", j, "] = ", o[j], where());
-          return false;
-        }
+    if (const std::string bad = detail::first_non_finite(o); !bad.empty()) {  // cosil/core/check_env.hpp
+      result_.stopped = "non-finite " + bad + where();
+      return false;
+    }
     if (!std::isfinite(reward)) {
       result_.stopped = detail::concat("non-finite reward = ", reward, where());
       return false;
