@@ -5,11 +5,13 @@
 #   scripts/setup-debian.sh            build + tests + the MuJoCo, Box2D and Bullet adapters
 #   scripts/setup-debian.sh --minimal  build + tests only (the adapters are then reported as off)
 #   scripts/setup-debian.sh --bench    also PyTorch + OpenBLAS-OpenMP, for the reference benchmarks in bench/
+#   scripts/setup-debian.sh --fuzz     also clang-14 + libFuzzer, for scripts/fuzz.sh (docs/reliability.md)
 set -euo pipefail
 
 core=(cmake ninja-build g++ libeigen3-dev catch2)
 adapters=(libmujoco-dev libqhull-dev libbox2d-dev libbullet-dev)
 bench=(python3-torch python3-numpy libopenblas0-openmp)
+fuzz=(clang-14 libfuzzer-14-dev)
 
 want=("${core[@]}")
 with_adapters=1
@@ -17,7 +19,8 @@ for arg in "$@"; do
   case "$arg" in
     --minimal) with_adapters=0 ;;
     --bench) want+=("${bench[@]}") ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    --fuzz) want+=("${fuzz[@]}") ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "setup-debian.sh: unknown option '$arg' (try --help)" >&2; exit 2 ;;
   esac
 done

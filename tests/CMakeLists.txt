@@ -26,7 +26,7 @@ function(cosil_add_test name)
   endif()
 endfunction()
 
-cosil_add_test(test_core core/test_rng.cpp core/test_concepts.cpp core/test_error.cpp)
+cosil_add_test(test_core core/test_rng.cpp core/test_concepts.cpp core/test_error.cpp core/test_io.cpp)
 
 # Compile-fail checks: each source must NOT compile, and the compiler's message must name the concept.
 function(cosil_add_compile_fail_test name source regex)
@@ -55,7 +55,7 @@ cosil_add_test(test_nn nn/test_fixtures.cpp nn/test_gradcheck.cpp nn/test_serial
 cosil_add_test(test_replay replay/test_episode_replay.cpp)
 cosil_add_test(test_envs envs/test_car_flag.cpp envs/test_minigrid.cpp envs/test_check_env.cpp)
 cosil_add_test(test_learner learner/test_learner.cpp learner/test_update_reference.cpp learner/test_methods.cpp learner/test_policy.cpp
-               learner/test_hybrids.cpp learner/test_asymmetric.cpp learner/test_guard.cpp)
+               learner/test_hybrids.cpp learner/test_asymmetric.cpp learner/test_guard.cpp learner/test_resume.cpp)
 # The allocation test replaces the global operator new; AddressSanitizer replaces it too, so the test is built
 # only without sanitizers (it runs in the README's test command and in CI's first stage).
 if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
@@ -77,4 +77,23 @@ if(TARGET cosil_cli)
   add_test(NAME program:every_method_trains_and_evaluates
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_program.sh $<TARGET_FILE:cosil_cli>)
   set_tests_properties(program:every_method_trains_and_evaluates PROPERTIES LABELS fast)
+endif()
+# kill -9 at random moments (and during checkpoint writes), then --resume: the same files as a run never killed.
+# Three trials in the default run; twenty with the label slow (ctest -L slow), as docs/reliability.md reports.
+if(TARGET cosil_cli)
+  add_test(NAME program:kill_and_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_kill.sh $<TARGET_FILE:cosil_cli> 3 1)
+  set_tests_properties(program:kill_and_resume PROPERTIES LABELS fast)
+  add_test(NAME slow:program:kill_and_resume_20 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_kill.sh $<TARGET_FILE:cosil_cli> 20 2)
+  set_tests_properties(slow:program:kill_and_resume_20 PROPERTIES LABELS slow)
+endif()
+
+# The fuzz targets (tests/fuzz/targets.hpp): their regression corpus replayed and a mutation sweep of the seeds,
+# built with COSIL_FUZZING as the libFuzzer harnesses of scripts/fuzz.sh are; and the program writing the seeds.
+if(TARGET cosil_cli)
+  cosil_add_test(test_fuzz_corpus fuzz/test_corpus.cpp)
+  target_compile_definitions(test_fuzz_corpus PRIVATE COSIL_FUZZING=1 COSIL_FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus")
+  target_include_directories(test_fuzz_corpus PRIVATE ${PROJECT_SOURCE_DIR}/apps/cosil)
+  add_executable(cosil-fuzz-seeds fuzz/make_seeds.cpp)
+  target_link_libraries(cosil-fuzz-seeds PRIVATE cosil cosil_program_flags)
+  target_include_directories(cosil-fuzz-seeds PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/apps/cosil)
 endif()

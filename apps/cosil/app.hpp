@@ -61,6 +61,7 @@ inline RunOptions read_run_config(const std::filesystem::path& dir) {
   const auto file = dir / "run.cfg";
   if (!std::filesystem::exists(file)) throw IoError("no run.cfg in " + dir.string() + " (is it a folder written by `cosil train`?)");
   auto kv = record::KeyValues::read(file);
+  kv.rename("checkpoint_interval", "checkpoint_every");  // its name in the run folders of cosil 0.1.0 before resume existed
   RunOptions o;
   kv.fill(o);
   kv.fill(o.learner);
@@ -76,8 +77,9 @@ template <class Env, class ExpertT, class AgentT>
 int train_with(const RunOptions& o) {
   AgentT agent = AgentT::template for_env<Env>(o.learner, o.train.seed);
   Env env, eval_env;
-  write_run_config(o);  // the folder exists and is locked (main.cpp)
+  if (!o.train.resume) write_run_config(o);  // the folder exists and is locked (main.cpp); a resumed run keeps its own
   auto go = [&](auto& trainer) {
+    if (o.train.resume) std::printf("cosil train: %s\n", trainer.restore().c_str());
     std::printf("cosil train: %s, %s, memory %s, seed %llu, %ld env steps, %d thread(s) -> %s\n", o.domain.c_str(),
                 o.method.c_str(), o.memory.c_str(), static_cast<unsigned long long>(o.train.seed), trainer.total_env_steps(),
                 o.threads, o.train.out.string().c_str());

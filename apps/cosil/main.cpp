@@ -6,6 +6,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <cstdio>
@@ -97,6 +98,7 @@ std::map<std::string, std::string> train_options(RunOptions& o) {
   allowed["alpha"] = "adaptive | fixed:VALUE | linear | exponential (sets alpha-mode and alpha-fixed)";
   allowed["out"] = "run folder (default runs/DOMAIN-METHOD-SEED); refused if it holds a run or another run is writing it";
   allowed["overwrite"] = "(no value) replace the run already in --out";
+  allowed["resume"] = "DIR: continue the run in DIR from its last checkpoint, bit for bit (alone: DIR/run.cfg says the rest)";
   return allowed;
 }
 
@@ -104,6 +106,7 @@ std::string train_help() {
   RunOptions o;
   std::string h =
       "usage: cosil train --domain NAME [--method " + method_names() + "] [--memory lstm|gru|none] [options]\n"
+      "       cosil train --resume DIR\n"
       "Trains one agent with the domain's paper defaults (docs/algorithms.md section 4) and writes, in --out:\n"
       "progress.csv (one row per evaluation), summary.json, run.cfg, policy.cosil, checkpoint.cosil.\n"
       "Every option below is also a key of run.cfg (with underscores).\noptions:\n";
@@ -128,6 +131,20 @@ void set_from(const Args& a, const std::string& flag, T& field) {
   throw Error("--" + flag + " = '" + a.str(flag) + "': " + expected);
 }
 
+/// cosil train --resume DIR: the run's own configuration (DIR/run.cfg) and its checkpoint; nothing else may be
+/// changed, since the result must be the one the run would have had uninterrupted.
+int resume(const Args& a) {
+  for (const auto& k : a.given())
+    if (k != "resume")
+      throw Error("--" + k + " cannot be given with --resume: a resumed run keeps its configuration (" + a.str("resume") + "/run.cfg)");
+  RunOptions o = read_run_config(a.str("resume"));
+  o.train.resume = true;
+  const DomainEntry& d = find_domain(o.domain);
+  nn::set_num_threads(o.threads);
+  const RunFolderLock lock(o.train.out);
+  return d.train(o);
+}
+
 int train(int argc, char** argv) {
   RunOptions o;
   const Args a(argc, argv, 2, train_options(o), {"overwrite"});
@@ -135,6 +152,7 @@ int train(int argc, char** argv) {
     std::printf("%s", train_help().c_str());
     return 0;
   }
+  if (a.has("resume")) return resume(a);
   if (!a.has("domain")) throw Error("--domain is required (available: " + domain_names() + ")");
   const DomainEntry& d = find_domain(a.str("domain"));
   // the domain's defaults first, then every flag given
@@ -164,6 +182,7 @@ int train(int argc, char** argv) {
   o.domain = d.info.name;
   find_method(o.method);
   require_memory(o.memory);
+  require_memory_width(o.memory, l.memory_hidden);
   if (o.threads < 1 || o.threads > 256) throw Error("--threads = " + std::to_string(o.threads) + ": must be in [1, 256]");
   t.out = a.str("out", "runs/" + o.domain + "-" + o.method + "-" + std::to_string(t.seed));
   // a rejected value is reported under its flag: "bc_weight = 2: ..." reads "--bc-weight = 2: ..."
@@ -320,6 +339,54 @@ int summarize(int argc, char** argv) {
   return 0;
 }
 
+/// cosil inspect FILE...: checks each file as its reader would (a parameter file, a checkpoint, a run.cfg) and
+/// says what it holds; exit status 1 when any is unreadable, naming why.
+int inspect(int argc, char** argv) {
+  std::vector<std::filesystem::path> files;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::printf(
+          "usage: cosil inspect FILE...\n"
+          "Checks each file as cosil reads it -- a parameter file (policy.cosil), a checkpoint (checkpoint.cosil,\n"
+          "checkpoint.prev.cosil) or a run.cfg -- and prints what it holds: tensors and shapes, sections and sizes,\n"
+          "or the run's domain and method. Exit status 1 if any file is unreadable (the reason is printed).\n");
+      return 0;
+    }
+    if (a.rfind("--", 0) == 0) throw Error("unknown option " + a);
+    files.emplace_back(a);
+  }
+  if (files.empty()) throw Error("inspect needs at least one file");
+  int bad = 0;
+  for (const auto& f : files) {
+    try {
+      if (f.filename() == "run.cfg") {
+        const RunOptions o = read_run_config(f.has_parent_path() ? f.parent_path() : std::filesystem::path("."));
+        std::printf("%s: run configuration: %s, %s, memory %s, seed %llu, %d thread(s)\n", f.string().c_str(), o.domain.c_str(),
+                    o.method.c_str(), o.memory.c_str(), static_cast<unsigned long long>(o.train.seed), o.threads);
+        continue;
+      }
+      const auto bytes = io::read_all(f);
+      if (bytes.size() >= 8 && std::memcmp(bytes.data(), checkpoint_file_magic, 8) == 0) {
+        const CheckpointReader r(bytes, f.string());
+        std::printf("%s: checkpoint, %zu bytes, sections:", f.string().c_str(), bytes.size());
+        for (const auto& name : r.names()) std::printf(" %s (%zu bytes)", name.c_str(), r.section(name).data.size());
+        std::printf("\n");
+      } else {
+        const auto info = nn::inspect_parameters(bytes, f.string());
+        std::printf("%s: parameter file, %s, %zu tensors:", f.string().c_str(), info.scalar_size == 4 ? "float32" : "float64",
+                    info.tensors.size());
+        for (const auto& t : info.tensors) std::printf(" %s %ldx%ld", t.name.c_str(), static_cast<long>(t.rows), static_cast<long>(t.cols));
+        std::printf("\n");
+      }
+    } catch (const std::exception& e) {  // IoError (unreadable) or Error (a run.cfg's bad value)
+      std::fprintf(stderr, "cosil inspect: %s\n", e.what());
+      ++bad;
+    }
+  }
+  return bad ? 1 : 0;
+}
+
 int domains() {
   for (const auto& e : registry())
     std::printf("%-18s %s\n%-18s defaults: %d iterations, %.2g updates/step, gamma %.2g, lr %.2g, alpha lr %.2g, D-bar %.2g, %d eval episodes every %d iterations\n",
@@ -339,6 +406,7 @@ int main(int argc, char** argv) {
       "  train     train an agent on a domain (any method of `cosil methods`)\n"
       "  eval      evaluate a saved run's policy\n"
       "  summarize final results (mean +- std over runs) and learning curves\n"
+      "  inspect   check a policy, checkpoint or run.cfg file and say what it holds\n"
       "  methods   list the methods and what each needs\n"
       "  domains   list the domains and their defaults\n";
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
@@ -352,6 +420,7 @@ int main(int argc, char** argv) {
     if (command == "domains") return cosil::app::domains();
     if (command == "methods") return cosil::app::list_methods();
     if (command == "summarize") return cosil::app::summarize(argc, argv);
+    if (command == "inspect") return cosil::app::inspect(argc, argv);
     std::fprintf(stderr, "cosil: unknown command '%s'\n%s", argv[1], usage);
     return 2;
   } catch (const cosil::Error& e) {

@@ -43,6 +43,12 @@ class Args {
   }
   bool help() const { return help_; }
   bool has(const std::string& k) const { return values_.count(k) != 0; }
+  /// The options given, by name.
+  std::vector<std::string> given() const {
+    std::vector<std::string> keys;
+    for (const auto& [k, v] : values_) keys.push_back(k);
+    return keys;
+  }
   std::string str(const std::string& k, const std::string& fallback = "") const {
     auto it = values_.find(k);
     return it == values_.end() ? fallback : it->second;

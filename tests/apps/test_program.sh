@@ -30,6 +30,7 @@ expect_refusal() {  # expect_refusal TEXT command...
 }
 expect_refusal "--method = 'sacc'" "$cosil" train "${tiny[@]}" --method sacc --out "$dir/x"
 expect_refusal "--memory = 'lstn'" "$cosil" train "${tiny[@]}" --memory lstn --out "$dir/x"
+expect_refusal "--memory-hidden = 16: the lstm of the method table is 128 wide" "$cosil" train "${tiny[@]}" --memory-hidden 16 --out "$dir/x"
 expect_refusal "supports continuous actions only" "$cosil" train --domain minigrid-memory --method td3 --out "$dir/x"
 expect_refusal "--bc-weight = 1.5" "$cosil" train "${tiny[@]}" --method bc+sac --bc-weight 1.5 --out "$dir/x"
 expect_refusal "--bc-fraction = -0.1" "$cosil" train "${tiny[@]}" --method bc2sac --bc-fraction -0.1 --out "$dir/x"
@@ -75,4 +76,23 @@ wait $live 2>/dev/null || true
 echo "ok: a killed run's stale lock is taken over, and a finished run releases its lock"
 passed=$((passed + 1))
 expect_refusal "cannot create the run folder $dir/cosil-lstm/run.cfg/sub" "$cosil" train "${tiny[@]}" --out "$dir/cosil-lstm/run.cfg/sub"
+# --resume: only with the run's own configuration; a finished run resumes to itself; cosil inspect names a bad file
+expect_refusal "--seed cannot be given with --resume" "$cosil" train --resume "$dir/cosil-lstm" --seed 4
+expect_refusal "no run.cfg in $dir/nothing" "$cosil" train --resume "$dir/nothing"
+before=$(md5sum < "$dir/cosil-lstm/policy.cosil")
+"$cosil" train --resume "$dir/cosil-lstm" | grep -q "the run had finished" || fail "resuming a finished run does not say so"
+[ "$(md5sum < "$dir/cosil-lstm/policy.cosil")" = "$before" ] || fail "resuming a finished run changed its policy"
+echo "ok: --resume of a finished run changes nothing"
+passed=$((passed + 1))
+"$cosil" inspect "$dir/cosil-lstm/policy.cosil" "$dir/cosil-lstm/checkpoint.cosil" "$dir/cosil-lstm/run.cfg" | grep -q "sections: agent.identity" \
+  || fail "cosil inspect of a run's files"
+echo "ok: cosil inspect reads a policy, a checkpoint and a run.cfg"
+passed=$((passed + 1))
+head -c 1000 "$dir/cosil-lstm/checkpoint.cosil" > "$dir/torn.cosil"
+expect_refusal "truncated" "$cosil" inspect "$dir/torn.cosil"
+# run folders written before the rename of checkpoint_interval to checkpoint_every still evaluate
+sed -i 's/^checkpoint_every=/checkpoint_interval=/' "$dir/reference/run.cfg"
+"$cosil" eval --run "$dir/reference" --episodes 1 >/dev/null || fail "a run.cfg with checkpoint_interval is refused"
+echo "ok: an older run.cfg (checkpoint_interval) is read"
+passed=$((passed + 1))
 echo "program checks: $passed passed, 0 failed"

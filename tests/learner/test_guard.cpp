@@ -59,7 +59,7 @@ TEST_CASE("a non-finite reward or observation stops the run naming the environme
     env.fault = observation ? BrokenCueEnv::inf_observation : BrokenCueEnv::nan_reward;
     TrainConfig t = test::micro_train(100, 0, 5, 5);
     t.out = dir;
-    t.checkpoint_interval = 1;
+    t.checkpoint_every = 1;
     Trainer trainer(agent, env, eval_env, &test::cue_expert, t);
     const TrainResult r = trainer.run();
     INFO(r.stopped);
@@ -83,7 +83,7 @@ TEST_CASE("an update that diverges stops the run naming the quantity, the update
   TrainConfig t = test::micro_train(50, 0, 1, 5);
   t.out = dir;
   t.warmup_episodes = 2;
-  t.checkpoint_interval = 1;
+  t.checkpoint_every = 1;
   Trainer trainer(agent, env, eval_env, &test::cue_expert, t);
   const TrainResult r = trainer.run();
   INFO(r.stopped);
@@ -102,7 +102,7 @@ TEST_CASE("a divergence in the middle of a run keeps the policy and checkpoint o
   env.fault = BrokenCueEnv::huge_observation;  // finite, so the environment check lets it through
   TrainConfig t = test::micro_train(100, 0, 5, 5);
   t.out = dir;
-  t.checkpoint_interval = 1;  // a checkpoint after every iteration before the fault
+  t.checkpoint_every = 1;  // a checkpoint after every iteration before the fault
   Trainer trainer(agent, env, eval_env, &test::cue_expert, t);
   const TrainResult r = trainer.run();
   INFO(r.stopped);
@@ -112,7 +112,7 @@ TEST_CASE("a divergence in the middle of a run keeps the policy and checkpoint o
   CHECK(agent.non_finite_parameter() != "");  // the update ran: the networks in memory are corrupt...
   Cosil saved = Cosil::for_env<test::CueEnv>(test::small_config(), 1);
   nn::load_parameters(dir / "policy.cosil", saved.actor_parameters());
-  saved.load_checkpoint(dir / "checkpoint.cosil");
+  load_checkpoint(saved, dir / "checkpoint.cosil");
   CHECK(saved.non_finite_parameter().empty());  // ...the files hold the last good ones
   std::filesystem::remove_all(dir);
 }

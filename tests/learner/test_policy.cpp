@@ -88,9 +88,9 @@ TEST_CASE("Policy refuses a file of another action space, memory, width or scala
   CHECK_THROWS_WITH((Policy<Discrete<2>, memory::Lstm<16>>::load<Obs>(path)), Catch::Contains("action embedder takes 1"));
   CHECK_THROWS_WITH((Policy<Box<1>, memory::Lstm<16>, double>::load<Obs>(path)), Catch::Contains("holds float32 values, this Policy is float64"));
   CHECK_THROWS_WITH((Policy<Box<1>, memory::Lstm<16>>::load(path, ObservationShape{3, {}})), Catch::Contains("is 32x2, the network's is 32x3"));
-  // a checkpoint is not a policy file: it holds the critics too
-  Learner<SquaredDistance, Box<1>, memory::Lstm<16>>::for_observations<Obs>(cfg, 1).save_checkpoint(path);
-  CHECK_THROWS_WITH((Policy<Box<1>, memory::Lstm<16>>::load<Obs>(path)), Catch::Contains("tensors, the network has"));
+  // a checkpoint is not a policy file: it holds the critics, the optimisers, ...
+  save_checkpoint(Learner<SquaredDistance, Box<1>, memory::Lstm<16>>::for_observations<Obs>(cfg, 1), path);
+  CHECK_THROWS_WITH((Policy<Box<1>, memory::Lstm<16>>::load<Obs>(path)), Catch::Contains("a training checkpoint"));
   // a flipped byte, a truncated file, a missing file
   Learner<SquaredDistance, Box<1>, memory::Lstm<16>>::for_observations<Obs>(cfg, 1).save_policy(path);
   auto bytes = io::read_all(path);

@@ -85,6 +85,26 @@ class Rng {
     return u * scale;
   }
 
+  /// Everything the stream's future depends on, for checkpoints (cosil/core/checkpoint.hpp): a generator given
+  /// another's state() draws exactly the numbers the other would.
+  struct State {
+    std::uint64_t words[4]{};
+    double spare_normal = 0.0;
+    bool has_spare_normal = false;
+  };
+  State state() const {
+    State s;
+    for (int i = 0; i < 4; ++i) s.words[i] = state_[i];
+    s.spare_normal = spare_normal_;
+    s.has_spare_normal = has_spare_normal_;
+    return s;
+  }
+  void set_state(const State& s) {
+    for (int i = 0; i < 4; ++i) state_[i] = s.words[i];
+    spare_normal_ = s.spare_normal;
+    has_spare_normal_ = s.has_spare_normal;
+  }
+
   /// An independent generator for a sub-task (e.g. the evaluation environment), derived from this one.
   Rng split() { return Rng((*this)() ^ 0x9e3779b97f4a7c15ULL); }
 

@@ -9,8 +9,12 @@
 //   * what it consumes: `needs_expert` (the loop then requires a PrivilegedEnv and an Expert and records
 //     the expert's action at every observation), `sampling` (whole episodes, or single transitions for the
 //     Markovian methods), `exploration` (how its training episodes act, cosil/train/rollout.hpp);
-//   * persistence: `save_policy` (the deployable actor, read back by cosil::Policy), `save_checkpoint` and
-//     `load_checkpoint`;
+//   * persistence: `save_policy` (the deployable actor, read back by cosil::Policy); `write_checkpoint` and
+//     `read_checkpoint`: every piece of state its future updates depend on (networks, target networks, optimiser
+//     moments and step counts, α, counters, its random streams), as "agent.*" sections of a checkpoint file
+//     (cosil/core/checkpoint.hpp), so that a resumed run continues bit for bit (docs/reliability.md §1). A new
+//     method declares what its checkpoint holds there; `save_checkpoint(agent, path)` and
+//     `load_checkpoint(agent, path)` below write and read a file of those sections alone;
 //   * `statistic_names`: the columns its update reports, in order (the run record's header is known before
 //     the first update);
 //   * `non_finite_parameter()`: the name of a parameter holding a NaN or an infinity, empty if none (the loop's
@@ -27,9 +31,12 @@
 #include <string_view>
 #include <vector>
 
+#include "cosil/core/checkpoint.hpp"
 #include "cosil/core/error.hpp"
 #include "cosil/core/rng.hpp"
 #include "cosil/core/spaces.hpp"
+#include "cosil/nn/adam.hpp"
+#include "cosil/nn/serialize.hpp"
 #include "cosil/replay/batch.hpp"
 
 namespace cosil {
@@ -79,7 +86,8 @@ enum class Exploration {
 template <class A>
 concept Agent = requires(A& agent, const A& const_agent, typename A::ActingState& state,
                          const std::vector<float>& observation, Rng& rng, const EpisodeBatch<typename A::Scalar>& batch,
-                         const std::filesystem::path& path, long n) {
+                         const std::filesystem::path& path, long n, CheckpointWriter& writer,
+                         const CheckpointReader& reader) {
   requires ActionSpace<typename A::Space>;
   typename A::Scalar;
   typename A::ActingState;
@@ -95,8 +103,63 @@ concept Agent = requires(A& agent, const A& const_agent, typename A::ActingState
   agent.set_progress(n, n);
   { const_agent.non_finite_parameter() } -> std::convertible_to<std::string_view>;
   const_agent.save_policy(path);
-  const_agent.save_checkpoint(path);
-  agent.load_checkpoint(path);
+  const_agent.write_checkpoint(writer);
+  agent.read_checkpoint(reader);
 };
+
+/// A checkpoint file of `agent`'s sections alone (the training loop's checkpoints add its own, and are read by
+/// load_checkpoint too).
+template <Agent A>
+void save_checkpoint(const A& agent, const std::filesystem::path& path) {
+  CheckpointWriter w;
+  agent.write_checkpoint(w);
+  io::write_atomically(path, w.encode());
+}
+template <Agent A>
+void load_checkpoint(A& agent, const std::filesystem::path& path) {
+  agent.read_checkpoint(CheckpointReader::read(path));
+}
+
+namespace detail {
+/// The pieces every agent's checkpoint is made of (used by Learner, Td3, Dagger).
+struct AgentCheckpoint {
+  /// "agent.identity": the method, the scalar type, the action space and the memory, compared on reading so that
+  /// a checkpoint of another composition is refused naming the difference, before any network is touched.
+  static std::string identity(const std::string& method, std::size_t scalar_size, bool discrete, int actions, const char* memory) {
+    return "method " + method + ", " + (scalar_size == 4 ? "float32" : "float64") + ", " +
+           (discrete ? "Discrete<" : "Box<") + std::to_string(actions) + ">, memory " + memory;
+  }
+  static void write_identity(CheckpointWriter& w, const std::string& identity) { w.section("agent.identity").put_text(identity); }
+  static void check_identity(const CheckpointReader& r, const std::string& identity) {
+    auto s = r.section("agent.identity");
+    const std::string stored = s.get_text(1024);
+    s.expect_end();
+    if (stored != identity) throw IoError(r.what() + ": a checkpoint of " + stored + "; this agent is " + identity);
+  }
+  /// "agent.parameters": every network, the targets included, as a parameter file (cosil/nn/serialize.hpp).
+  template <class S>
+  static void write_parameters(CheckpointWriter& w, const nn::ParameterList<S>& list) {
+    const auto bytes = nn::encode_parameters(list);
+    w.section("agent.parameters").put(bytes.data(), bytes.size());
+  }
+  /// Every name and shape is checked before any value is changed (nn::decode_parameters).
+  template <class S>
+  static void read_parameters(const CheckpointReader& r, const nn::ParameterList<S>& list) {
+    const io::Reader s = r.section("agent.parameters");
+    nn::decode_parameters(s.data, list, s.what);
+  }
+  /// "agent.optimiser.NAME": one Adam's step count, learning rate and moments.
+  template <class S>
+  static void write_optimiser(CheckpointWriter& w, const char* name, const nn::Adam<S>& adam) {
+    adam.save(w.section(std::string("agent.optimiser.") + name));
+  }
+  template <class S>
+  static void read_optimiser(const CheckpointReader& r, const char* name, nn::Adam<S>& adam) {
+    io::Reader s = r.section(std::string("agent.optimiser.") + name);
+    adam.load(s);
+    s.expect_end();
+  }
+};
+}  // namespace detail
 
 }  // namespace cosil

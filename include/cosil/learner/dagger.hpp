@@ -155,11 +155,30 @@ class Dagger {
   // ---- persistence ---------------------------------------------------------------------------------------
   void save_policy(const std::filesystem::path& path) const { nn::save_parameters(path, actor_params_); }
   void load_policy(const std::filesystem::path& path) { nn::load_parameters(path, actor_params_); }
-  /// The actor alone: DAgger has no other network.
-  void save_checkpoint(const std::filesystem::path& path) const { nn::save_parameters(path, actor_params_); }
-  void load_checkpoint(const std::filesystem::path& path) { nn::load_parameters(path, actor_params_); }
+  /// The actor (DAgger has no other network), its Adam state and the update count.
+  void write_checkpoint(CheckpointWriter& w) const {
+    using C = detail::AgentCheckpoint;
+    C::write_identity(w, identity());
+    C::write_parameters(w, actor_params_);
+    C::write_optimiser(w, "actor", actor_adam_);
+    w.section("agent.state").put_le<std::int64_t>(updates_);
+  }
+  void read_checkpoint(const CheckpointReader& r) {
+    using C = detail::AgentCheckpoint;
+    C::check_identity(r, identity());
+    io::Reader st = r.section("agent.state");
+    const auto updates = st.get_le<std::int64_t>();
+    st.expect_end();
+    if (updates < 0) throw IoError(st.what + ": an update count of " + std::to_string(updates) + " (corrupt)");
+    C::read_parameters(r, actor_params_);
+    C::read_optimiser(r, "actor", actor_adam_);
+    updates_ = static_cast<long>(updates);
+  }
 
  private:
+  static std::string identity() {
+    return detail::AgentCheckpoint::identity(std::string(method) + " (" + DivergenceT::name + ")", sizeof(S), discrete, action_dim, MemoryT::name);
+  }
 
   LearnerConfig config_;
   ObservationShape shape_;

@@ -356,14 +356,52 @@ class Learner {
   /// The deployable policy: the actor's parameters (cosil parameter file, cosil/nn/serialize.hpp).
   void save_policy(const std::filesystem::path& path) const { nn::save_parameters(path, actor_params_); }
   void load_policy(const std::filesystem::path& path) { nn::load_parameters(path, actor_params_); }
-  /// Actor, critic, target critic and log α.
-  void save_checkpoint(const std::filesystem::path& path) const { nn::save_parameters(path, all_parameters()); }
-  void load_checkpoint(const std::filesystem::path& path) {
-    nn::load_parameters(path, all_parameters());
-    alpha_ = std::exp(static_cast<double>(log_alpha_.value(0, 0)));
+  /// Everything its future updates depend on (docs/reliability.md §1): actor (and ADV-Off's auxiliary head),
+  /// critic, target critic and log α; the three Adam states; the update count, α, BC2SAC's phase and the
+  /// reparameterisation noise's random stream.
+  void write_checkpoint(CheckpointWriter& w) const {
+    using C = detail::AgentCheckpoint;
+    C::write_identity(w, identity());
+    C::write_parameters(w, all_parameters());
+    C::write_optimiser(w, "actor", actor_adam_);
+    C::write_optimiser(w, "critic", critic_adam_);
+    C::write_optimiser(w, "alpha", alpha_adam_);
+    io::Bytes& st = w.section("agent.state");
+    st.put_le<std::int64_t>(updates_);
+    st.put_f64(alpha_);
+    st.put_le<std::uint8_t>(bc_phase_ ? 1 : 0);
+    st.put_le<std::int64_t>(bc_phase_end_);
+    put_rng(st, rng_);
+  }
+  /// Reads write_checkpoint's sections; a checkpoint of another method, action space, memory, scalar type or
+  /// shape is refused naming the difference.
+  void read_checkpoint(const CheckpointReader& r) {
+    using C = detail::AgentCheckpoint;
+    C::check_identity(r, identity());
+    io::Reader st = r.section("agent.state");
+    const auto updates = st.get_le<std::int64_t>();
+    const double alpha = st.get_f64();
+    const auto bc_phase = st.get_le<std::uint8_t>();
+    const auto bc_phase_end = st.get_le<std::int64_t>();
+    Rng rng;
+    get_rng(st, rng);
+    st.expect_end();
+    if (updates < 0 || bc_phase > 1) throw IoError(st.what + ": an update count or phase out of range (corrupt)");
+    C::read_parameters(r, all_parameters());
+    C::read_optimiser(r, "actor", actor_adam_);
+    C::read_optimiser(r, "critic", critic_adam_);
+    C::read_optimiser(r, "alpha", alpha_adam_);
+    updates_ = static_cast<long>(updates);
+    alpha_ = alpha;
+    bc_phase_ = bc_phase == 1;
+    bc_phase_end_ = static_cast<long>(bc_phase_end);
+    rng_ = rng;
   }
 
  private:
+  static std::string identity() {
+    return detail::AgentCheckpoint::identity(std::string(method) + " (" + DivergenceT::name + ")", sizeof(S), discrete, action_dim, MemoryT::name);
+  }
   double initial_alpha() const {
     switch (config_.alpha_mode) {
       case AlphaMode::fixed: return config_.alpha_fixed;

@@ -103,13 +103,25 @@ inline void require_memory(std::string_view name) {
   throw Error("--memory = '" + std::string(name) + "': unknown memory (available: " + known + ")");
 }
 
+/// The width of the memories with_memory composes: the paper's 128 [D9]. Another width is a composition of its own
+/// (memory::Lstm<H>), since the width is part of the type.
+inline constexpr int memory_width = 128;
+
+/// Refuses a memory_hidden that the named memory does not have (with_memory's are memory_width wide).
+inline void require_memory_width(std::string_view memory, int memory_hidden) {
+  if (memory != "none" && memory_hidden != memory_width)
+    throw Error("--memory-hidden = " + std::to_string(memory_hidden) + ": the " + std::string(memory) + " of the method table is " +
+                std::to_string(memory_width) + " wide (compiled in); another width is a C++ composition, memory::" +
+                (memory == "gru" ? "Gru" : "Lstm") + "<H>");
+}
+
 /// Calls `f.template operator()<Memory>()` for "lstm" (LSTM(128), the default [D9]), "gru" (GRU(128)) or "none"
 /// (the Markovian methods, §2.12).
 template <class F>
 decltype(auto) with_memory(std::string_view name, F&& f) {
   require_memory(name);
-  if (name == "lstm") return f.template operator()<memory::Lstm<128>>();
-  if (name == "gru") return f.template operator()<memory::Gru<128>>();
+  if (name == "lstm") return f.template operator()<memory::Lstm<memory_width>>();
+  if (name == "gru") return f.template operator()<memory::Gru<memory_width>>();
   return f.template operator()<memory::None>();
 }
 

@@ -13,7 +13,10 @@
 // tanh of TD3's output.
 #pragma once
 
+#include <algorithm>
+#include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 
 #include "cosil/core/rng.hpp"
@@ -42,8 +45,11 @@ class Policy {
 
   /// Loads `path` (a policy.cosil) for observations of `shape`.
   static Policy load(const std::filesystem::path& path, const ObservationShape& shape) {
-    const auto bytes = io::read_all(path);
-    const std::string what = path.string();
+    return load(io::read_all(path), path.string(), shape);
+  }
+  /// The same from the file's bytes (a policy embedded in a program, or received over a link); `what` names it
+  /// in errors.
+  static Policy load(std::span<const unsigned char> bytes, const std::string& what, const ObservationShape& shape) {
     const auto info = nn::inspect_parameters(bytes, what);
     if (info.scalar_size != sizeof(S))
       throw IoError(what + ": holds " + (info.scalar_size == 4 ? "float32" : "float64") + " values, this Policy is " +
@@ -87,6 +93,17 @@ class Policy {
         throw IoError(what + ": its output layer has " + std::to_string(out->rows) + " outputs, this Policy's Box<" + std::to_string(action_dim) +
                       "> needs " + std::to_string(2 * action_dim) + " (mean and log-std) or " + std::to_string(action_dim) + " (TD3)");
     }
+    // The widths come from the file: before any network is built they must agree with the number of values it
+    // holds (every weight matrix of a valid file is there in full), so a corrupt file cannot make it allocate
+    // more than its own size.
+    std::uint64_t values = 0;
+    for (const auto& t : info.tensors) values += static_cast<std::uint64_t>(t.rows) * static_cast<std::uint64_t>(t.cols);
+    const auto gates = static_cast<std::uint64_t>(std::max(1, MemoryT::hidden) * (std::is_same_v<Rnn, nn::Lstm<S>> ? 4 : 3));
+    const auto h = static_cast<std::uint64_t>(cfg.mlp_hidden), e = static_cast<std::uint64_t>(std::max(cfg.observation_embedding, 1)),
+               a = static_cast<std::uint64_t>(std::max(cfg.action_embedding, 1)), o = static_cast<std::uint64_t>(out->rows);
+    if (h == 0 || o == 0 || h * h > values || h * e > values || h * o > values || (!MemoryT::markovian && gates * (e + a) > values))
+      throw IoError(what + ": its widths (hidden " + std::to_string(h) + ", embeddings " + std::to_string(e) + " and " + std::to_string(a) +
+                    ", outputs " + std::to_string(o) + ") do not fit the " + std::to_string(values) + " values it holds (corrupt)");
     Rng unused(0);
     p.actor_ = Actor<S, Rnn>(shape, action_dim, static_cast<int>(out->rows), cfg, unused);
     const auto list = nn::parameters_of<S>(p.actor_, "actor");
@@ -98,6 +115,10 @@ class Policy {
   template <class ObservationSpaceT>
   static Policy load(const std::filesystem::path& path) {
     return load(path, ObservationShape::of<ObservationSpaceT>());
+  }
+  template <class ObservationSpaceT>
+  static Policy load(std::span<const unsigned char> bytes, const std::string& what) {
+    return load(bytes, what, ObservationShape::of<ObservationSpaceT>());
   }
 
   PolicyHead head() const { return head_; }

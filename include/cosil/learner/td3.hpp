@@ -192,11 +192,41 @@ class Td3 {
   /// The deployable policy: the actor's parameters (read back by cosil::Policy).
   void save_policy(const std::filesystem::path& path) const { nn::save_parameters(path, actor_params_); }
   void load_policy(const std::filesystem::path& path) { nn::load_parameters(path, actor_params_); }
-  /// Actor, critic and both target networks.
-  void save_checkpoint(const std::filesystem::path& path) const { nn::save_parameters(path, all_parameters()); }
-  void load_checkpoint(const std::filesystem::path& path) { nn::load_parameters(path, all_parameters()); }
+  /// Actor, critic and both target networks; both Adam states; the update count (the policy delay's phase),
+  /// the last actor loss (reported until the next actor step) and the target smoothing noise's random stream.
+  void write_checkpoint(CheckpointWriter& w) const {
+    using C = detail::AgentCheckpoint;
+    C::write_identity(w, identity());
+    C::write_parameters(w, all_parameters());
+    C::write_optimiser(w, "actor", actor_adam_);
+    C::write_optimiser(w, "critic", critic_adam_);
+    io::Bytes& st = w.section("agent.state");
+    st.put_le<std::int64_t>(updates_);
+    st.put_f64(actor_loss_);
+    put_rng(st, rng_);
+  }
+  void read_checkpoint(const CheckpointReader& r) {
+    using C = detail::AgentCheckpoint;
+    C::check_identity(r, identity());
+    io::Reader st = r.section("agent.state");
+    const auto updates = st.get_le<std::int64_t>();
+    const double actor_loss = st.get_f64();
+    Rng rng;
+    get_rng(st, rng);
+    st.expect_end();
+    if (updates < 0) throw IoError(st.what + ": an update count of " + std::to_string(updates) + " (corrupt)");
+    C::read_parameters(r, all_parameters());
+    C::read_optimiser(r, "actor", actor_adam_);
+    C::read_optimiser(r, "critic", critic_adam_);
+    updates_ = static_cast<long>(updates);
+    actor_loss_ = actor_loss;
+    rng_ = rng;
+  }
 
  private:
+  static std::string identity() {
+    return detail::AgentCheckpoint::identity(method, sizeof(S), false, action_dim, MemoryT::name);
+  }
   nn::ParameterList<S> all_parameters() const {
     nn::ParameterList<S> all = actor_params_;
     for (const auto* list : {&critic_params_, &actor_target_params_, &critic_target_params_}) all.insert(all.end(), list->begin(), list->end());

@@ -4,8 +4,10 @@
 #pragma once
 
 #include <cmath>
+#include <cstring>
 #include <vector>
 
+#include "cosil/core/io.hpp"
 #include "cosil/nn/types.hpp"
 
 namespace cosil::nn {
@@ -64,10 +66,48 @@ class Adam {
     }
   }
 
-  /// Moments, for checkpoints (same order as parameters()).
-  std::vector<Matrix<S>>& first_moments() { return first_; }
-  std::vector<Matrix<S>>& second_moments() { return second_; }
-  void set_steps(long steps) { steps_ = steps; }
+  /// The optimiser's state for a checkpoint: the step count, the learning rate (a schedule may have changed it)
+  /// and both moments of every parameter, in parameters() order, bit for bit.
+  void save(io::Bytes& b) const {
+    b.put_le<std::int64_t>(steps_);
+    b.put_f64(config_.learning_rate);
+    b.put_le<std::uint32_t>(static_cast<std::uint32_t>(first_.size()));
+    for (std::size_t k = 0; k < first_.size(); ++k) {
+      b.put_le<std::uint32_t>(static_cast<std::uint32_t>(first_[k].rows()));
+      b.put_le<std::uint32_t>(static_cast<std::uint32_t>(first_[k].cols()));
+      b.put(first_[k].data(), sizeof(S) * static_cast<std::size_t>(first_[k].size()));
+      b.put(second_[k].data(), sizeof(S) * static_cast<std::size_t>(second_[k].size()));
+    }
+  }
+  /// Restores save()'s state; the parameter count and every shape must be this optimiser's (named otherwise).
+  /// Nothing changes unless the whole record is valid.
+  void load(io::Reader& r) {
+    const auto steps = r.get_le<std::int64_t>();
+    const double lr = r.get_f64();
+    if (steps < 0) throw IoError(r.what + ": an optimiser step count of " + std::to_string(steps) + " (corrupt)");
+    if (!(std::isfinite(lr) && lr > 0)) throw IoError(r.what + ": an optimiser learning rate of " + std::to_string(lr) + " (corrupt)");
+    const auto count = r.get_le<std::uint32_t>();
+    if (count != first_.size())
+      throw IoError(r.what + ": moments of " + std::to_string(count) + " parameters, this optimiser has " + std::to_string(first_.size()));
+    std::vector<std::size_t> offsets;
+    for (std::size_t k = 0; k < first_.size(); ++k) {
+      const auto rows = r.get_le<std::uint32_t>(), cols = r.get_le<std::uint32_t>();
+      if (rows != first_[k].rows() || cols != first_[k].cols())
+        throw IoError(r.what + ": moments of '" + parameters_[k].name + "' are " + std::to_string(rows) + "x" + std::to_string(cols) +
+                      ", the parameter is " + std::to_string(first_[k].rows()) + "x" + std::to_string(first_[k].cols()));
+      offsets.push_back(r.pos);
+      const std::size_t bytes = 2 * sizeof(S) * static_cast<std::size_t>(first_[k].size());
+      r.need(bytes);
+      r.pos += bytes;
+    }
+    for (std::size_t k = 0; k < first_.size(); ++k) {
+      const std::size_t n = sizeof(S) * static_cast<std::size_t>(first_[k].size());
+      std::memcpy(first_[k].data(), r.data.data() + offsets[k], n);
+      std::memcpy(second_[k].data(), r.data.data() + offsets[k] + n, n);
+    }
+    steps_ = static_cast<long>(steps);
+    config_.learning_rate = lr;
+  }
 
  private:
   ParameterList<S> parameters_;

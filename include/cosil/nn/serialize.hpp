@@ -26,6 +26,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <span>
 #include <unistd.h>
 #include <string>
 #include <vector>
@@ -91,10 +92,12 @@ struct ParameterFileInfo {
 /// Lists a parameter file's tensors without loading them, after checking the magic, the version, the scalar
 /// size, truncation, trailing bytes and the checksum: decode_parameters loads through it, and a reader (cosil::Policy)
 /// can build the network the file was saved from.
-inline ParameterFileInfo inspect_parameters(const std::vector<unsigned char>& bytes, const std::string& what) {
+inline ParameterFileInfo inspect_parameters(std::span<const unsigned char> bytes, const std::string& what) {
   io::Reader r{bytes, 0, what};
   char magic[8];
   r.get(magic, 8);
+  if (std::memcmp(magic, "COSILCKP", 8) == 0)
+    throw IoError(what + ": a training checkpoint (cosil/core/checkpoint.hpp), not a parameter file; the deployable policy is policy.cosil");
   if (std::memcmp(magic, parameter_file_magic, 8) != 0) throw IoError(what + ": not a cosil parameter file (bad magic)");
   const auto version = r.get_le<std::uint32_t>();
   if (version != parameter_file_version)
@@ -127,7 +130,7 @@ inline ParameterFileInfo inspect_parameters(const std::vector<unsigned char>& by
   const std::size_t body = r.pos;
   const auto stored = r.get_le<std::uint32_t>();
   if (r.pos != bytes.size()) throw IoError(what + ": " + std::to_string(bytes.size() - r.pos) + " unexpected bytes after the checksum");
-  if (stored != io::crc32(bytes.data(), body)) throw IoError(what + ": checksum mismatch (file corrupt)");
+  if (io::verify_checksums && stored != io::crc32(bytes.data(), body)) throw IoError(what + ": checksum mismatch (file corrupt)");
   return info;
 }
 
@@ -135,7 +138,7 @@ inline ParameterFileInfo inspect_parameters(const std::vector<unsigned char>& by
 /// whole file is valid.
 /// `info` is inspect_parameters(bytes, what), for a reader that has inspected the file already.
 template <class S>
-void decode_parameters(const std::vector<unsigned char>& bytes, const ParameterFileInfo& info, const ParameterList<S>& list,
+void decode_parameters(std::span<const unsigned char> bytes, const ParameterFileInfo& info, const ParameterList<S>& list,
                        const std::string& what) {
   if (info.scalar_size != sizeof(S))
     throw IoError(what + ": holds " + (info.scalar_size == 4 ? "float32" : "float64") + " values, the network is " +
@@ -161,7 +164,7 @@ void decode_parameters(const std::vector<unsigned char>& bytes, const ParameterF
 }
 
 template <class S>
-void decode_parameters(const std::vector<unsigned char>& bytes, const ParameterList<S>& list, const std::string& what) {
+void decode_parameters(std::span<const unsigned char> bytes, const ParameterList<S>& list, const std::string& what) {
   decode_parameters(bytes, inspect_parameters(bytes, what), list, what);
 }
 

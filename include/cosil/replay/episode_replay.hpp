@@ -18,6 +18,7 @@
 #include <deque>
 #include <vector>
 
+#include "cosil/core/io.hpp"
 #include "cosil/core/rng.hpp"
 #include "cosil/core/spaces.hpp"
 #include "cosil/replay/batch.hpp"
@@ -165,6 +166,65 @@ class EpisodeReplay {
     pack(out);
   }
 
+  /// The buffer in its compact form, for a checkpoint: the capacity, the state-feature count, then every episode
+  /// (its length, success, return and arrays, in the stored types, bit for bit).
+  void save(io::Bytes& b) const {
+    b.put_le<std::int64_t>(capacity_);
+    b.put_le<std::uint32_t>(static_cast<std::uint32_t>(state_size_));
+    b.put_le<std::uint64_t>(episodes_.size());
+    for (const EpisodeT& e : episodes_) {
+      b.put_le<std::uint32_t>(static_cast<std::uint32_t>(e.transitions()));
+      b.put_le<std::uint8_t>(e.success ? 1 : 0);
+      b.put_f64(e.return_);
+      put_vector(b, e.observations);
+      put_vector(b, e.expert_actions);
+      put_vector(b, e.actions);
+      put_vector(b, e.rewards);
+      put_vector(b, e.terminated);
+      put_vector(b, e.states);
+    }
+  }
+  /// Restores save()'s buffer. Its capacity must be this buffer's; every length, flag and discrete action is
+  /// checked, and the buffer changes only when the whole record is valid.
+  void load(io::Reader& r) {
+    const auto capacity = r.get_le<std::int64_t>();
+    if (capacity != capacity_)
+      throw IoError(r.what + ": a replay buffer of capacity " + std::to_string(capacity) + ", this one holds " + std::to_string(capacity_));
+    const auto state_size = r.get_le<std::uint32_t>();
+    if (state_size > 1u << 16) throw IoError(r.what + ": " + std::to_string(state_size) + " state features (corrupt)");
+    // an episode takes at least 17 bytes (its length, flag and return), so the count is bounded by the record
+    const auto count = r.get_count(17, "episodes");
+    EpisodeReplay loaded(capacity_);
+    for (std::uint64_t i = 0; i < count; ++i) {
+      EpisodeT e;
+      const auto T = r.get_le<std::uint32_t>();
+      const auto success = r.get_le<std::uint8_t>();
+      e.return_ = r.get_f64();
+      if (T < 1 || success > 1) throw IoError(r.what + ": episode " + std::to_string(i) + " has length " + std::to_string(T) + " and flag " + std::to_string(success) + " (corrupt)");
+      e.success = success == 1;
+      const std::size_t slots = std::size_t{T} + 1, aw = static_cast<std::size_t>(EpisodeT::action_width);
+      get_vector(r, e.observations, slots * static_cast<std::size_t>(obs_size));
+      get_vector(r, e.expert_actions, slots * aw);
+      get_vector(r, e.actions, T * aw);
+      get_vector(r, e.rewards, T);
+      get_vector(r, e.terminated, T);
+      get_vector(r, e.states, slots * state_size);
+      for (std::size_t t = 0; t < e.terminated.size(); ++t)
+        if (e.terminated[t] > 1 || (e.terminated[t] == 1 && t + 1 != e.terminated.size()))
+          throw IoError(r.what + ": episode " + std::to_string(i) + " has a terminal flag at step " + std::to_string(t) + " (corrupt)");
+      if constexpr (ActionSpaceT::is_discrete) {
+        for (const auto* v : {&e.actions, &e.expert_actions})
+          for (const auto a : *v)
+            if (a < 0 || a >= action_dim)
+              throw IoError(r.what + ": episode " + std::to_string(i) + " holds action " + std::to_string(a) + " of a space of " + std::to_string(action_dim) + " (corrupt)");
+      }
+      loaded.add(std::move(e));
+    }
+    if (loaded.episodes_.size() != count)  // add() evicted: more transitions than the capacity
+      throw IoError(r.what + ": the episodes exceed the buffer's capacity (corrupt)");
+    *this = std::move(loaded);
+  }
+
   /// Packs the given episodes (by index) into `out`: used by sample() and by tests.
   template <class S>
   void pack_episodes(const std::vector<std::size_t>& indices, EpisodeBatch<S>& out) {
@@ -226,6 +286,18 @@ class EpisodeReplay {
         out.terminals(0, c) = static_cast<S>(e.terminated[static_cast<std::size_t>(step)]);
       }
     }
+  }
+
+  template <class T>
+  static void put_vector(io::Bytes& b, const std::vector<T>& v) {
+    b.put(v.data(), v.size() * sizeof(T));
+  }
+  /// `n` values of the stored type (the count comes from the record's own lengths, checked against what is left).
+  template <class T>
+  static void get_vector(io::Reader& r, std::vector<T>& v, std::size_t n) {
+    if (n > r.remaining() / sizeof(T)) r.need(n * sizeof(T));
+    v.resize(n);
+    r.get(v.data(), n * sizeof(T));
   }
 
   template <class S, class Stored>

@@ -20,10 +20,11 @@ struct TrainConfig {
   long replay_capacity = 1'000'000;  ///< in transitions
   int eval_interval = 5;          ///< evaluate every this many iterations (§3.7)
   int eval_episodes = 20;         ///< K deterministic episodes
-  int checkpoint_interval = 100;  ///< iterations
+  int checkpoint_every = 100;     ///< iterations between checkpoints (and one at the end)
   std::uint64_t seed = 0;
   std::filesystem::path out;      ///< run folder ("" = write nothing)
   bool progress_line = true;      ///< on the terminal, if stderr is one
+  bool resume = false;            ///< continue the run in `out` from its checkpoint (Trainer::restore)
 
   void validate() const {
     require(warmup_episodes >= 0, "warmup_episodes", warmup_episodes, "must be >= 0");
@@ -34,11 +35,11 @@ struct TrainConfig {
     require(replay_capacity >= 1, "replay_capacity", replay_capacity, "must be >= 1");
     require(eval_interval >= 1, "eval_interval", eval_interval, "must be >= 1");
     require(eval_episodes >= 1, "eval_episodes", eval_episodes, "must be >= 1");
-    require(checkpoint_interval >= 1, "checkpoint_interval", checkpoint_interval, "must be >= 1");
+    require(checkpoint_every >= 1, "checkpoint_every", checkpoint_every, "must be >= 1");
   }
 };
 
-/// Every field of a TrainConfig that defines a run (the output folder and the terminal display excepted), in one
+/// Every field of a TrainConfig that defines a run (the output folder, the terminal display and resume excepted), in one
 /// place: `v(name, member, help)`, as visit_fields(LearnerConfig&) (cosil/train/run_record.hpp).
 template <class C, class V>
   requires std::is_same_v<std::remove_const_t<C>, TrainConfig>
@@ -51,7 +52,7 @@ void visit_fields(C& c, V&& v) {
   v("replay_capacity", c.replay_capacity, "replay capacity in transitions");
   v("eval_interval", c.eval_interval, "evaluate every this many iterations");
   v("eval_episodes", c.eval_episodes, "K deterministic evaluation episodes");
-  v("checkpoint_interval", c.checkpoint_interval, "checkpoint every this many iterations");
+  v("checkpoint_every", c.checkpoint_every, "checkpoint every this many iterations (and at the end); --resume continues from it");
   v("seed", c.seed, "seed of initialisation, rollouts and updates (evaluation uses seed + 1)");
 }
 

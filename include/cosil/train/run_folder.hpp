@@ -20,7 +20,8 @@
 namespace cosil {
 
 /// The files a run writes into its folder (cosil/train/trainer.hpp, the program's run.cfg).
-inline constexpr const char* run_files[] = {"run.cfg", "progress.csv", "summary.json", "policy.cosil", "checkpoint.cosil"};
+inline constexpr const char* run_files[] = {"run.cfg", "progress.csv", "summary.json", "policy.cosil", "checkpoint.cosil",
+                                            "checkpoint.prev.cosil"};
 
 /// Creates `dir` (and its parents), naming the path when it cannot.
 inline void create_run_folder(const std::filesystem::path& dir) {
@@ -62,6 +63,7 @@ class RunFolderLock {
     for (int attempt = 0; attempt < 3; ++attempt) {
       if (::link(mine.c_str(), path_.c_str()) == 0) {
         owner_ = true;
+        remove_stale_temporaries(dir);
         return;
       }
       if (errno != EEXIST) throw IoError("cannot create the lock file " + path_.string() + ": " + std::strerror(errno));
@@ -81,6 +83,26 @@ class RunFolderLock {
   RunFolderLock& operator=(const RunFolderLock&) = delete;
 
  private:
+  /// The temporary files of atomic writes (NAME.tmpPID, NAME.linkPID, cosil/core/io.hpp) and of locking
+  /// (.lock.PID) that a killed process left behind: no reader takes them for results, but they would pile up.
+  static void remove_stale_temporaries(const std::filesystem::path& dir) {
+    std::error_code ec;
+    for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+      const std::string name = entry.path().filename().string();
+      struct Mark {
+        const char* text;
+        bool whole_prefix;  // the name starts with it (.lock.PID), or it follows the file's name (NAME.tmpPID)
+      };
+      for (const Mark mark : {Mark{".tmp", false}, Mark{".link", false}, Mark{".lock.", true}}) {
+        const auto at = name.rfind(mark.text);
+        if (at == std::string::npos || (at == 0) != mark.whole_prefix) continue;
+        const std::string digits = name.substr(at + std::strlen(mark.text));
+        if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+        const long pid = std::stol(digits);
+        if (pid != static_cast<long>(::getpid()) && !alive(pid)) std::filesystem::remove(entry.path(), ec);
+      }
+    }
+  }
   long read_pid() const {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path_, ec)) return -1;

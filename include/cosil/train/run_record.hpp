@@ -158,6 +158,14 @@ struct KeyValues {
     return kv;
   }
 
+  /// Reads a key under the name a field had before it was renamed (files written by older versions).
+  void rename(const std::string& old_key, const std::string& new_key) {
+    auto it = values.find(old_key);
+    if (it == values.end() || values.count(new_key)) return;
+    values[new_key] = it->second;
+    values.erase(it);
+  }
+
   /// The raw value of `key`; an error naming it when absent.
   const std::string& text(const std::string& key) {
     auto it = values.find(key);

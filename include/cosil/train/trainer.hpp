@@ -15,15 +15,21 @@
 //                 eval_length, then the agent's statistic_names (means over the updates since the previous
 //                 evaluation)
 //   summary.json  configuration, seed, final and best evaluation, wall time, updates/s, version, flags
-//   policy.cosil  the actor's parameters (deployable); checkpoint.cosil  actor, critics, target, log α
+//   policy.cosil  the actor's parameters (deployable)
+//   checkpoint.cosil  everything the rest of the run depends on, every checkpoint_every iterations and at the end:
+//                 the agent's sections (networks, targets, optimiser moments, α, counters, random streams) and
+//                 the loop's (schedule position, random streams, rows so far, the replay buffer); the one before
+//                 is kept as checkpoint.prev.cosil. TrainConfig::resume continues from it bit for bit
+//                 (docs/reliability.md §1).
 // A progress line goes to the terminal when stderr is one. SIGINT (Ctrl-C) ends the run cleanly: the
-// current episode is dropped, the results so far and a final checkpoint are written.
+// current episode is dropped, the results so far and a checkpoint are written, and resume continues it.
 // The guard: a non-finite statistic (loss, α, ...) or parameter after an update, or a non-finite observation or
 // reward from the environment, stops the run at once with TrainResult::stopped naming the quantity, the update
 // (or environment step) and the method; the last good policy.cosil / checkpoint.cosil and the rows so far stay,
 // and summary.json records the reason ("stopped"). Nothing is written from the corrupt networks.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -39,6 +45,7 @@
 #include <vector>
 
 #include "cosil/core/check_env.hpp"
+#include "cosil/core/checkpoint.hpp"
 #include "cosil/core/concepts.hpp"
 #include "cosil/core/io.hpp"
 #include "cosil/core/state_features.hpp"
@@ -145,40 +152,65 @@ class Trainer {
   long total_env_steps() const { return total_; }
   const ReplayT& replay() const { return replay_; }
 
+  /// Trains to the budget, or, with config.resume, continues the run in config.out from its checkpoint (the
+  /// last complete one: checkpoint.cosil, else checkpoint.prev.cosil) to exactly the results the run would have
+  /// had uninterrupted (docs/reliability.md §1). Resuming a finished run changes nothing and returns its result.
   TrainResult run() {
-    namespace fs = std::filesystem;
     std::optional<RunFolderLock> lock;  // one run per folder (cosil/train/run_folder.hpp)
     if (!config_.out.empty()) lock.emplace(config_.out);
+    if (config_.resume) restore();
+    if (phase_ == Phase::finished) return result_;
     auto& stop = detail::interrupt_flag();
     stop.store(false);
     auto previous = std::signal(SIGINT, detail::cosil_on_sigint);
-    start_ = now();
+    start_ = now() - elapsed_;
     terminal_ = config_.progress_line && ::isatty(STDERR_FILENO);
 
+    // The schedule (docs/algorithms.md §3.6) as resumable steps: every point at which the loop can stop —
+    // Ctrl-C, a checkpoint followed by a kill — is a position (phase_, iteration_open_, pending_updates_) from
+    // which it continues exactly. An episode interrupted mid-way is dropped and its random draws given back.
     const auto halted = [&] { return stop.load() || !result_.stopped.empty(); };
-    // warm-up: uniform-random episodes, then one burst of updates
-    while (env_steps_ < static_cast<long>(config_.warmup_episodes) * limit_ && env_steps_ < total_ && !halted()) collect(true);
-    if (!halted()) run_updates(static_cast<long>(std::floor(static_cast<double>(env_steps_) * config_.updates_per_step)));
-    if (!halted()) maybe_evaluate();
-    long iteration = 0;
-    while (env_steps_ < total_ && !halted()) {
-      const int length = collect(false);
+    if (phase_ == Phase::warmup) {  // uniform-random episodes, then one burst of updates
+      while (env_steps_ < static_cast<long>(config_.warmup_episodes) * limit_ && env_steps_ < total_ && !halted()) collect(true);
+      if (!halted()) {
+        pending_updates_ = static_cast<long>(std::floor(static_cast<double>(env_steps_) * config_.updates_per_step));
+        phase_ = Phase::warmup_updates;
+      }
+    }
+    if (phase_ == Phase::warmup_updates) {
+      run_updates();
+      if (!halted()) {
+        maybe_evaluate();
+        phase_ = Phase::iterating;
+      }
+    }
+    while (phase_ == Phase::iterating && !halted()) {
+      if (!iteration_open_) {  // one episode of the training policy opens an iteration
+        if (env_steps_ >= total_) break;
+        const int length = collect(false);
+        if (length == 0) break;  // dropped (interrupted, or a non-finite observation stopped the run)
+        learner_.set_progress(env_steps_, total_);
+        pending_updates_ = std::max(1L, static_cast<long>(std::ceil(config_.updates_per_step * length)));
+        iteration_open_ = true;
+      }
+      run_updates();
       if (halted()) break;
-      learner_.set_progress(env_steps_, total_);
-      run_updates(std::max(1L, static_cast<long>(std::ceil(config_.updates_per_step * length))));
-      if (halted()) break;
-      ++iteration;
+      ++iteration_;
+      iteration_open_ = false;
       maybe_evaluate();
-      if (iteration % config_.checkpoint_interval == 0 && env_steps_ * 20 > total_) checkpoint();
+      if (iteration_ % config_.checkpoint_every == 0) checkpoint();
     }
     result_.interrupted = stop.load();
-    const bool sound = result_.stopped.empty();  // a stopped run's networks are not evaluated nor saved
-    if (sound && (result_.evaluations.empty() || result_.evaluations.back().env_steps != env_steps_)) evaluate_now();
-    result_.env_steps = env_steps_;
-    result_.episodes = episodes_;
-    result_.updates = updates_;
-    result_.wall_seconds = now() - start_;
-    if (sound) checkpoint();
+    // a stopped run's networks are neither evaluated nor saved; an interrupted one is saved where it is, and
+    // --resume continues it; a finished one has its last evaluation at the end of the budget
+    if (result_.stopped.empty()) {
+      if (!result_.interrupted) {
+        if (result_.evaluations.empty() || result_.evaluations.back().env_steps != env_steps_) evaluate_now();
+        phase_ = Phase::finished;
+      }
+      checkpoint();
+    }
+    fill_totals(now() - start_);
     write_summary();
     if (terminal_) std::fprintf(stderr, "\n");
     std::signal(SIGINT, previous);
@@ -219,8 +251,11 @@ class Trainer {
 
   static double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
-  /// One episode (uniform-random or the agent's training policy), stored whole; returns its length.
+  /// One episode (uniform-random or the agent's training policy), stored whole; returns its length, or 0 when it
+  /// was dropped: interrupted (its random draws are given back, so that a resumed run collects it again exactly)
+  /// or stopped by a non-finite observation or reward.
   int collect(bool random) {
+    const Rng before = rng_;
     auto obs = env_.reset(rng_);
     if (!environment_sound(obs, 0.0, 0)) return 0;
     episode_.begin(obs, labels_(env_));
@@ -233,12 +268,15 @@ class Trainer {
       const auto a = random ? rollout::UniformRandom{}(learner_, state, obs, rng_) : policy(learner_, state, obs, rng_);
       st = env_.step(a);
       ++steps;
-      if (!environment_sound(st.observation, st.reward, steps)) return steps;  // the episode is dropped
+      if (!environment_sound(st.observation, st.reward, steps)) return 0;
       episode_.record(a, st.reward, st.terminated, st.observation, labels_(env_));
       record_state();
       obs = st.observation;
     } while (!st.done() && steps < limit_ && !detail::interrupt_flag().load());
-    if (detail::interrupt_flag().load() && !st.done() && steps < limit_) return steps;  // dropped
+    if (detail::interrupt_flag().load() && !st.done() && steps < limit_) {
+      rng_ = before;
+      return 0;
+    }
     episode_.success = st.success;
     replay_.add(episode_);
     env_steps_ += steps;
@@ -246,14 +284,17 @@ class Trainer {
     return steps;
   }
 
-  void run_updates(long count) {
+  /// The pending updates of the current step, each on a fresh batch; stops early (with the rest still pending)
+  /// when interrupted or when the guard stops the run.
+  void run_updates() {
     constexpr std::size_t K = AgentT::statistic_names.size();
-    for (long u = 0; u < count && !detail::interrupt_flag().load(); ++u) {
+    while (pending_updates_ > 0 && !detail::interrupt_flag().load()) {
       if constexpr (AgentT::sampling == Sampling::transitions) replay_.sample_transitions(config_.batch_episodes, rng_, batch_);
       else replay_.sample(config_.batch_episodes, rng_, batch_);
       const Statistics s = learner_.update(batch_);
       require(s.size() == static_cast<int>(K), "statistics of an update", s.size(), "differ from the method's statistic_names");
       ++updates_;
+      --pending_updates_;
       if (!guard(s)) return;
       for (std::size_t k = 0; k < K; ++k) sums_[k] += s[static_cast<int>(k)].value;
       ++sum_count_;
@@ -367,10 +408,164 @@ class Trainer {
     io::write_atomically(config_.out / "summary.json", std::vector<unsigned char>(text.begin(), text.end()));
   }
 
-  void checkpoint() const {
+  void fill_totals(double wall_seconds) {
+    result_.env_steps = env_steps_;
+    result_.episodes = episodes_;
+    result_.updates = updates_;
+    result_.wall_seconds = wall_seconds;
+  }
+
+  /// policy.cosil, then checkpoint.cosil: the agent's sections (Agent::write_checkpoint) and the loop's, written
+  /// atomically with the one before kept as checkpoint.prev.cosil (docs/reliability.md §1).
+  void checkpoint() {
     if (config_.out.empty()) return;
     learner_.save_policy(config_.out / "policy.cosil");
-    learner_.save_checkpoint(config_.out / "checkpoint.cosil");
+    elapsed_ = now() - start_;
+    CheckpointWriter w;
+    learner_.write_checkpoint(w);
+    w.section("train.identity").put_text(identity());
+    io::Bytes& sc = w.section("train.schedule");
+    sc.put_le<std::uint8_t>(static_cast<std::uint8_t>(phase_));
+    sc.put_le<std::uint8_t>(iteration_open_ ? 1 : 0);
+    for (const long v : {pending_updates_, iteration_, env_steps_, episodes_, updates_, total_, last_eval_iteration_, sum_count_})
+      sc.put_le<std::int64_t>(v);
+    sc.put_f64(elapsed_);
+    sc.put_le<std::uint32_t>(static_cast<std::uint32_t>(sums_.size()));
+    for (const double v : sums_) sc.put_f64(v);
+    io::Bytes& random = w.section("train.random");
+    put_rng(random, rng_);
+    put_rng(random, eval_rng_);
+    io::Bytes& rows = w.section("train.rows");
+    rows.put_le<std::uint64_t>(result_.evaluations.size());
+    for (const auto& e : result_.evaluations) put_evaluation(rows, e);
+    put_evaluation(rows, result_.final_eval);
+    put_evaluation(rows, result_.best_eval);
+    replay_.save(w.section("train.replay"));
+    io::write_atomically_keeping_previous(config_.out / "checkpoint.cosil", config_.out / "checkpoint.prev.cosil", w.encode());
+  }
+
+  /// What a checkpoint must agree with to be resumed by this trainer: the method, the thread count (the engine's
+  /// sums are split by thread, so another count gives other rounding), the loop's settings and the caller's
+  /// description of the run (the program's run configuration), one "key = value" per line.
+  std::string identity() const {
+    std::string text = std::string("method = ") + AgentT::method + "\nthreads = " + std::to_string(nn::num_threads()) + "\n";
+    record::append_lines(config_, text);
+    return text + "run = " + describe_ + "\n";
+  }
+
+  static void put_evaluation(io::Bytes& b, const Evaluation& e) {
+    for (const long v : {e.env_steps, e.episodes, e.updates}) b.put_le<std::int64_t>(v);
+    for (const double v : {e.wall_seconds, e.mean_return, e.success_rate, e.mean_length}) b.put_f64(v);
+    b.put_le<std::uint32_t>(static_cast<std::uint32_t>(e.statistics.size()));
+    for (const double v : e.statistics) b.put_f64(v);
+  }
+  static Evaluation get_evaluation(io::Reader& r) {
+    Evaluation e;
+    for (long* v : {&e.env_steps, &e.episodes, &e.updates}) *v = static_cast<long>(r.get_le<std::int64_t>());
+    for (double* v : {&e.wall_seconds, &e.mean_return, &e.success_rate, &e.mean_length}) *v = r.get_f64();
+    const auto k = r.get_le<std::uint32_t>();
+    if (k != 0 && k != AgentT::statistic_names.size())
+      throw IoError(r.what + ": an evaluation row of " + std::to_string(k) + " statistics, the method reports " +
+                    std::to_string(AgentT::statistic_names.size()));
+    for (std::uint32_t i = 0; i < k; ++i) e.statistics.push_back(r.get_f64());
+    return e;
+  }
+
+ public:
+  /// Loads the run's last complete checkpoint for resuming (run() calls it when config.resume, once): the
+  /// agent's state, the schedule's position, the random streams, the rows written so far and the replay buffer;
+  /// progress.csv is rewritten from those rows. checkpoint.cosil is used when it is sound, else
+  /// checkpoint.prev.cosil; a checkpoint of another method or configuration, or of another thread count, is
+  /// refused naming the difference. Returns a line saying what was resumed.
+  std::string restore() {
+    if (restored_) return restore_note_;
+    require(!config_.out.empty(), "resume", "true", "needs the run folder (TrainConfig::out)");
+    std::string why;
+    for (const char* name : {"checkpoint.cosil", "checkpoint.prev.cosil"}) {
+      const auto path = config_.out / name;
+      std::optional<CheckpointReader> reader;
+      try {
+        reader.emplace(CheckpointReader::read(path));
+      } catch (const IoError& e) {  // missing, torn or corrupt: the previous one may be sound
+        why += std::string(why.empty() ? "" : "; ") + e.what();
+        continue;
+      }
+      load(*reader);
+      restored_ = true;
+      restore_note_ = detail::concat("resumed ", config_.out.string(), " from ", name, " at env step ", env_steps_, " of ", total_,
+                                     " (", updates_, " updates, ", result_.evaluations.size(), " evaluations)",
+                                     phase_ == Phase::finished ? ": the run had finished" : "",
+                                     why.empty() ? std::string() : " (" + why + ")");
+      return restore_note_;
+    }
+    throw IoError("cannot resume " + config_.out.string() + ": " + why +
+                  " (a run killed before its first checkpoint starts again: cosil train --overwrite)");
+  }
+
+ private:
+  void load(const CheckpointReader& r) {
+    {
+      io::Reader id = r.section("train.identity");
+      const std::string stored = id.get_text(1 << 20), mine = identity();
+      id.expect_end();
+      if (stored != mine) {  // name the first line that differs
+        std::istringstream a(stored), b(mine);
+        std::string la, lb;
+        while (true) {
+          const bool ga = static_cast<bool>(std::getline(a, la)), gb = static_cast<bool>(std::getline(b, lb));
+          if (!ga || !gb || la != lb) break;
+        }
+        if (la.rfind("threads = ", 0) == 0 && lb.rfind("threads = ", 0) == 0)
+          throw Error(r.what() + ": written with " + la + ", this process has " + lb +
+                      " (the engine's sums are split by thread: resume with the same thread count)");
+        throw Error(r.what() + ": written by another run configuration: its '" + la + "', this run's '" + lb + "'");
+      }
+    }
+    io::Reader sc = r.section("train.schedule");
+    const auto phase = sc.get_le<std::uint8_t>(), open = sc.get_le<std::uint8_t>();
+    long v[8];
+    for (long& x : v) x = static_cast<long>(sc.get_le<std::int64_t>());
+    const double elapsed = sc.get_f64();
+    const auto k = sc.get_le<std::uint32_t>();
+    if (phase > static_cast<std::uint8_t>(Phase::finished) || open > 1 || k != sums_.size() || v[5] != total_ ||
+        std::any_of(v, v + 8, [](long x) { return x < -1; }))
+      throw IoError(sc.what + ": a schedule position out of range (corrupt)");
+    decltype(sums_) sums{};
+    for (double& x : sums) x = sc.get_f64();
+    sc.expect_end();
+    io::Reader random = r.section("train.random");
+    Rng rng, eval_rng;
+    get_rng(random, rng);
+    get_rng(random, eval_rng);
+    random.expect_end();
+    io::Reader rows = r.section("train.rows");
+    const auto count = rows.get_count(60, "evaluation rows");  // a row takes at least 60 bytes
+    std::vector<Evaluation> evaluations;
+    for (std::uint64_t i = 0; i < count; ++i) evaluations.push_back(get_evaluation(rows));
+    const Evaluation final_eval = get_evaluation(rows), best_eval = get_evaluation(rows);
+    rows.expect_end();
+    io::Reader replay = r.section("train.replay");
+    replay_.load(replay);
+    replay.expect_end();
+    learner_.read_checkpoint(r);
+    phase_ = static_cast<Phase>(phase);
+    iteration_open_ = open == 1;
+    pending_updates_ = v[0];
+    iteration_ = v[1];
+    env_steps_ = v[2];
+    episodes_ = v[3];
+    updates_ = v[4];
+    last_eval_iteration_ = v[6];
+    sum_count_ = v[7];
+    elapsed_ = elapsed;
+    sums_ = sums;
+    rng_ = rng;
+    eval_rng_ = eval_rng;
+    result_.evaluations = std::move(evaluations);
+    result_.final_eval = final_eval;
+    result_.best_eval = best_eval;
+    fill_totals(elapsed_);
+    if (phase_ != Phase::finished) write_progress();  // the rows of the checkpoint, not those written after it
   }
 
   void progress_line() const {
@@ -394,6 +589,14 @@ class Trainer {
   EpisodeT episode_;
   EpisodeBatch<typename AgentT::Scalar> batch_;
   TrainResult result_;
+  // the schedule's position (what a checkpoint holds besides the agent, the replay and the random streams)
+  enum class Phase : std::uint8_t { warmup, warmup_updates, iterating, finished };
+  Phase phase_ = Phase::warmup;
+  bool iteration_open_ = false;  // its episode collected, its updates (pending_updates_) or evaluation still due
+  long pending_updates_ = 0, iteration_ = 0;
+  double elapsed_ = 0;           // wall seconds before this process (a resumed run's clock continues)
+  bool restored_ = false;
+  std::string restore_note_;
   long env_steps_ = 0, episodes_ = 0, updates_ = 0, total_ = 0, last_eval_iteration_ = -1;
   bool record_states_ = false;
   int limit_ = 1;
