@@ -118,6 +118,36 @@ int eval_with(const RunOptions& o, const std::filesystem::path& dir, int episode
   return 0;
 }
 
+/// The reference levels of a domain's plots: the state expert's and a uniform-random policy's mean return and
+/// success over K episodes.
+struct Reference {
+  double expert_return = 0, expert_success = 0, random_return = 0, random_success = 0;
+};
+
+template <class Env, class ExpertT>
+Reference reference_of(int episodes, std::uint64_t seed) {
+  Reference ref;
+  for (const bool expert : {true, false}) {
+    Env env;
+    Rng rng(seed);
+    double ret = 0, success = 0;
+    for (int i = 0; i < episodes; ++i) {
+      env.reset(rng);
+      Step<observation_t<Env>> st{};
+      int steps = 0;
+      do {
+        st = env.step(expert ? ExpertT{}(env.state()) : Env::ActionSpace::sample(rng));
+        ret += st.reward / episodes;
+        ++steps;
+      } while (!st.done() && steps < env.episode_limit());
+      success += (st.success ? 1.0 : 0.0) / episodes;
+    }
+    (expert ? ref.expert_return : ref.random_return) = ret;
+    (expert ? ref.expert_success : ref.random_success) = success;
+  }
+  return ref;
+}
+
 /// One domain's entry points: method × memory dispatched through the method table.
 template <class Env, class ExpertT>
 struct Domain {
@@ -131,6 +161,7 @@ struct Domain {
     find_method(o.method);
     return with_memory(o.memory, [&]<class M>() { return eval_with<Env, M>(o, dir, episodes, seed); });
   }
+  static Reference reference(int episodes, std::uint64_t seed) { return reference_of<Env, ExpertT>(episodes, seed); }
 };
 
 /// The registry entry of one domain, implemented in its own translation unit (domain_*.cpp).
@@ -138,11 +169,13 @@ struct DomainEntry {
   DomainInfo info;
   int (*train)(const RunOptions&);
   int (*eval)(const RunOptions&, const std::filesystem::path&, int, std::uint64_t);
+  Reference (*reference)(int episodes, std::uint64_t seed);
 };
 
 template <class Env, class ExpertT>
 DomainEntry make_entry(std::string name, std::string description) {
-  return {{std::move(name), std::move(description), Env::paper_defaults}, &Domain<Env, ExpertT>::train, &Domain<Env, ExpertT>::eval};
+  return {{std::move(name), std::move(description), Env::paper_defaults}, &Domain<Env, ExpertT>::train, &Domain<Env, ExpertT>::eval,
+          &Domain<Env, ExpertT>::reference};
 }
 
 }  // namespace cosil::app

@@ -16,6 +16,8 @@
 
 #include "app.hpp"
 #include "options.hpp"
+#include "plot.hpp"
+#include "runs.hpp"
 
 namespace cosil::app {
 DomainEntry car_flag_entry();
@@ -237,105 +239,143 @@ int list_methods() {
   return 0;
 }
 
-// progress.csv of one run: the header and the rows as numbers
-struct Progress {
-  std::vector<std::string> columns;
-  std::vector<std::vector<double>> rows;
-  int column(const std::string& name, const std::string& file) const {
-    for (std::size_t i = 0; i < columns.size(); ++i)
-      if (columns[i] == name) return static_cast<int>(i);
-    throw IoError(file + ": no column '" + name + "'");
-  }
-};
-
-Progress read_progress(const std::filesystem::path& dir) {
-  const auto file = (dir / "progress.csv").string();
-  std::ifstream in(file);
-  if (!in) throw IoError("cannot read " + file + " (is " + dir.string() + " a run folder?)");
-  Progress p;
-  std::string line;
-  if (!std::getline(in, line)) throw IoError(file + ": empty");
-  std::stringstream header(line);
-  for (std::string c; std::getline(header, c, ',');) p.columns.push_back(c);
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::stringstream fields(line);
-    for (std::string f; std::getline(fields, f, ',');) row.push_back(std::strtod(f.c_str(), nullptr));
-    if (row.size() != p.columns.size()) throw IoError(file + ": a row has " + std::to_string(row.size()) + " fields, the header " + std::to_string(p.columns.size()));
-    p.rows.push_back(row);
-  }
-  if (p.rows.empty()) throw IoError(file + ": no evaluation rows");
-  return p;
-}
-
-std::pair<double, double> mean_std(const std::vector<double>& v) {
-  double m = 0, s = 0;
-  for (double x : v) m += x / static_cast<double>(v.size());
-  for (double x : v) s += (x - m) * (x - m);
-  return {m, v.size() > 1 ? std::sqrt(s / static_cast<double>(v.size() - 1)) : 0.0};
-}
-
 int summarize(int argc, char** argv) {
-  std::vector<std::filesystem::path> runs;
+  std::vector<std::filesystem::path> paths;
   std::string curve;
+  bool markdown = false;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       std::printf(
-          "usage: cosil summarize RUN_DIR... [--curve FILE.csv]\n"
+          "usage: cosil summarize RUN_OR_FOLDER... [--markdown] [--curve FILE.csv]\n"
           "Prints each run's final evaluation and the mean and sample standard deviation over the runs (e.g. the\n"
-          "four seeds of one configuration). --curve writes the learning curve: per evaluation index, the mean\n"
-          "env step and the mean and standard deviation of the return and the success rate over the runs.\n");
+          "four seeds of one configuration); a folder is searched for run folders. --markdown prints instead one\n"
+          "table row per configuration (domain, label, seeds): final and best success and return, mean +- std over\n"
+          "its seeds. --curve writes the learning curve of all the runs given: per evaluation index, the mean env\n"
+          "step and the mean and standard deviation of the return and the success rate.\n");
       return 0;
     }
     if (a == "--curve") {
       if (i + 1 >= argc) throw Error("option --curve needs a file name");
       curve = argv[++i];
+    } else if (a == "--markdown") {
+      markdown = true;
     } else if (a.rfind("--", 0) == 0) {
       throw Error("unknown option " + a);
     } else {
-      runs.emplace_back(a);
+      paths.emplace_back(a);
     }
   }
-  if (runs.empty()) throw Error("summarize needs at least one run folder");
-  std::vector<Progress> all;
+  if (paths.empty()) throw Error("summarize needs at least one run folder");
+  const std::vector<Run> runs = find_runs(paths);
+  const auto column = [](const Run& r, const char* name) { return static_cast<std::size_t>(r.progress.column(name, r.dir.string())); };
+  if (markdown) {
+    const auto pm = [](const std::vector<double>& v) {
+      const auto [m, s] = mean_std(v);
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.2f ± %.2f", m, s);
+      return std::string(buf);
+    };
+    std::printf("| domain | configuration | seeds | env steps | final success | best success | final return | best return |\n"
+                "|---|---|---|---|---|---|---|---|\n");
+    for (const auto& g : group_runs(runs)) {
+      std::vector<double> fs, bs, fr, br, steps;
+      std::string seeds;
+      for (const Run* r : g.runs) {
+        const auto s = column(*r, "eval_success"), v = column(*r, "eval_return");
+        fs.push_back(r->progress.rows.back()[s]);
+        fr.push_back(r->progress.rows.back()[v]);
+        double best_s = -1e300, best_r = -1e300;
+        for (const auto& row : r->progress.rows) best_s = std::max(best_s, row[s]), best_r = std::max(best_r, row[v]);
+        bs.push_back(best_s);
+        br.push_back(best_r);
+        steps.push_back(r->progress.rows.back()[column(*r, "env_step")]);
+        seeds += (seeds.empty() ? "" : ",") + std::to_string(r->options.train.seed);
+      }
+      std::printf("| %s | %s | %s | %.0f | %s | %s | %s | %s |\n", g.domain.c_str(), g.label.c_str(), seeds.c_str(), mean_std(steps).first,
+                  pm(fs).c_str(), pm(bs).c_str(), pm(fr).c_str(), pm(br).c_str());
+    }
+    return 0;
+  }
   std::vector<double> success, ret;
   std::size_t shortest = SIZE_MAX;
   for (const auto& r : runs) {
-    all.push_back(read_progress(r));
-    const auto& p = all.back();
-    const auto& last = p.rows.back();
-    const int s = p.column("eval_success", r.string()), v = p.column("eval_return", r.string()), e = p.column("env_step", r.string());
-    success.push_back(last[static_cast<std::size_t>(s)]);
-    ret.push_back(last[static_cast<std::size_t>(v)]);
-    shortest = std::min(shortest, p.rows.size());
-    std::printf("%-40s env steps %8.0f  success %.3f  return %8.3f\n", r.string().c_str(), last[static_cast<std::size_t>(e)],
-                success.back(), ret.back());
+    const auto& last = r.progress.rows.back();
+    success.push_back(last[column(r, "eval_success")]);
+    ret.push_back(last[column(r, "eval_return")]);
+    shortest = std::min(shortest, r.progress.rows.size());
+    std::printf("%-40s env steps %8.0f  success %.3f  return %8.3f\n", r.dir.string().c_str(), last[column(r, "env_step")], success.back(),
+                ret.back());
   }
   const auto [sm, ss] = mean_std(success);
   const auto [rm, rs] = mean_std(ret);
   std::printf("%zu runs: final success %.3f +- %.3f, final return %.3f +- %.3f (mean +- sample std)\n", runs.size(), sm, ss, rm, rs);
   if (!curve.empty()) {
+    Group all{"", "", {}};
+    for (const auto& r : runs) all.runs.push_back(&r);
+    const Curve c = curve_of(all, "eval_return"), s = curve_of(all, "eval_success");
     std::ostringstream out;
     out << "eval_index,env_step,return_mean,return_std,success_mean,success_std,runs\n";
-    for (std::size_t k = 0; k < shortest; ++k) {
-      std::vector<double> steps, rets, succ;
-      for (std::size_t i = 0; i < all.size(); ++i) {
-        const auto& row = all[i].rows[k];
-        steps.push_back(row[static_cast<std::size_t>(all[i].column("env_step", ""))]);
-        rets.push_back(row[static_cast<std::size_t>(all[i].column("eval_return", ""))]);
-        succ.push_back(row[static_cast<std::size_t>(all[i].column("eval_success", ""))]);
-      }
-      const auto [st, ignored] = mean_std(steps);
-      (void)ignored;
-      const auto [a, b] = mean_std(rets);
-      const auto [c, d] = mean_std(succ);
-      out << k << ',' << st << ',' << a << ',' << b << ',' << c << ',' << d << ',' << all.size() << '\n';
-    }
+    for (std::size_t k = 0; k < c.steps.size(); ++k)
+      out << k << ',' << c.steps[k] << ',' << c.mean[k] << ',' << c.std[k] << ',' << s.mean[k] << ',' << s.std[k] << ',' << runs.size() << '\n';
     const std::string text = out.str();
     io::write_atomically(curve, std::vector<unsigned char>(text.begin(), text.end()));
     std::printf("learning curve: %s (%zu evaluations)\n", curve.c_str(), shortest);
   }
+  return 0;
+}
+
+/// cosil plot RUN_OR_FOLDER... --out FIGURE.png|FIGURE.svg [--metric success|return|alpha|divergence|entropy[,...]]
+int plot(int argc, char** argv) {
+  std::vector<std::filesystem::path> paths;
+  std::string out, metrics_arg = "success", title;
+  int episodes = 100;
+  bool references = true;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw Error("option " + a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::printf(
+          "usage: cosil plot RUN_OR_FOLDER... --out FIGURE.png|FIGURE.svg [--metric success|return|alpha|divergence|entropy[,...]]\n"
+          "                  [--title TEXT] [--reference-episodes K] [--no-reference]\n"
+          "Learning curves against environment steps: mean +- sample std over the seeds of each configuration, one\n"
+          "line per configuration (labelled by what differs between them, e.g. the method), one panel per domain and\n"
+          "metric; for success and return the state expert's and a uniform-random policy's level (K episodes,\n"
+          "default 100) as dashed lines. A folder is searched for run folders. Needs gnuplot (gnuplot-nox); the\n"
+          "figure's data (FIGURE.dat) and gnuplot script (FIGURE.gp) are written beside it, e.g. curves.png.dat.\n");
+      return 0;
+    }
+    if (a == "--out") out = value();
+    else if (a == "--metric") metrics_arg = value();
+    else if (a == "--title") title = value();
+    else if (a == "--reference-episodes") {
+      const std::string v = value();
+      char* end = nullptr;
+      const long k = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || k < 1 || k > 100000) throw Error("--reference-episodes = '" + v + "': must be an integer in [1, 100000]");
+      episodes = static_cast<int>(k);
+    } else if (a == "--no-reference") references = false;
+    else if (a.rfind("--", 0) == 0) throw Error("unknown option " + a + " (see --help)");
+    else paths.emplace_back(a);
+  }
+  if (paths.empty()) throw Error("plot needs at least one run folder");
+  if (out.empty()) throw Error("--out FIGURE.png|FIGURE.svg is required");
+  std::vector<Metric> metrics;
+  std::stringstream list(metrics_arg);
+  for (std::string m; std::getline(list, m, ',');) metrics.push_back(metric_named(m));
+  if (metrics.empty()) throw Error("--metric is empty");
+  const std::vector<Run> runs = find_runs(paths);
+  std::map<std::string, Reference> cache;
+  const auto reference = [&](const std::string& domain) -> std::optional<Reference> {
+    if (!references) return std::nullopt;
+    if (!cache.count(domain)) cache[domain] = find_domain(domain).reference(episodes, 12345);
+    return cache[domain];
+  };
+  const int curves = write_figure(group_runs(runs), metrics, reference, out, title);
+  std::printf("%s: %d curves from %zu runs (data %s.dat, script %s.gp)\n", out.c_str(), curves, runs.size(), out.c_str(), out.c_str());
   return 0;
 }
 
@@ -405,7 +445,8 @@ int main(int argc, char** argv) {
       "commands:\n"
       "  train     train an agent on a domain (any method of `cosil methods`)\n"
       "  eval      evaluate a saved run's policy\n"
-      "  summarize final results (mean +- std over runs) and learning curves\n"
+      "  summarize final results (mean +- std over runs), a Markdown table, learning curves as CSV\n"
+      "  plot      learning curves (mean +- std over seeds) as PNG or SVG, through gnuplot\n"
       "  inspect   check a policy, checkpoint or run.cfg file and say what it holds\n"
       "  methods   list the methods and what each needs\n"
       "  domains   list the domains and their defaults\n";
@@ -421,6 +462,7 @@ int main(int argc, char** argv) {
     if (command == "methods") return cosil::app::list_methods();
     if (command == "summarize") return cosil::app::summarize(argc, argv);
     if (command == "inspect") return cosil::app::inspect(argc, argv);
+    if (command == "plot") return cosil::app::plot(argc, argv);
     std::fprintf(stderr, "cosil: unknown command '%s'\n%s", argv[1], usage);
     return 2;
   } catch (const cosil::Error& e) {

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The kill -9 test (docs/reliability.md §2): a short cosil training run is killed with SIGKILL at random moments —
-# every third trial exactly while a checkpoint is being written (as soon as its temporary file appears) — then
+# every third trial exactly while a checkpoint is being written over an earlier one (as soon as its temporary
+# file appears) — then
 # resumed with `cosil train --resume`, itself killed once more in every other trial, until it completes. Each
 # killed folder's files must all be readable (`cosil inspect`), and every completed run must end with the files
 # of the same run never interrupted: policy.cosil byte for byte, progress.csv and summary.json identical except
@@ -48,7 +49,8 @@ kill_during() {  # kill_during MODE command...
   local pid=$! out=${*: -1}
   if [ "$mode" = write ]; then
     while kill -0 "$pid" 2>/dev/null; do
-      if compgen -G "$out/checkpoint.cosil.tmp*" >/dev/null; then
+      # a checkpoint write that replaces an earlier checkpoint (the first one would leave nothing to resume)
+      if [ -e "$out/checkpoint.cosil" ] && compgen -G "$out/checkpoint.cosil.tmp*" >/dev/null; then
         kill -9 "$pid" 2>/dev/null && during_write=$((during_write + 1))
         break
       fi

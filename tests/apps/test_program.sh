@@ -95,4 +95,29 @@ sed -i 's/^checkpoint_every=/checkpoint_interval=/' "$dir/reference/run.cfg"
 "$cosil" eval --run "$dir/reference" --episodes 1 >/dev/null || fail "a run.cfg with checkpoint_interval is refused"
 echo "ok: an older run.cfg (checkpoint_interval) is read"
 passed=$((passed + 1))
+# cosil plot: one curve per configuration (here the method), mean +- std over its seeds, expert and random lines;
+# PNG and SVG are real files of their kind; summarize --markdown has one row per configuration
+for method in cosil sac; do
+  for seed in 0 1; do
+    "$cosil" train "${tiny[@]}" --iterations 10 --eval-interval 5 --method $method --seed $seed --out "$dir/plot/$method-$seed" >/dev/null
+  done
+done
+"$cosil" plot "$dir/plot" --out "$dir/fig/curves.svg" --metric success,return --reference-episodes 20 >/dev/null || fail "cosil plot (svg)"
+"$cosil" plot "$dir/plot" --out "$dir/fig/curves.png" --reference-episodes 20 >/dev/null || fail "cosil plot (png)"
+[ "$(head -c 4 "$dir/fig/curves.png" | od -An -c | tr -d ' ')" = "211PNG" ] || fail "curves.png is not a PNG file"
+grep -q "<svg" "$dir/fig/curves.svg" || fail "curves.svg is not an SVG file"
+[ "$(grep -c '^# panel car-flag success, curve' "$dir/fig/curves.svg.dat")" = 2 ] || fail "the success panel does not have 2 curves"
+grep -q "^# panel car-flag success, curve cosil, 2 runs" "$dir/fig/curves.svg.dat" || fail "no cosil curve over 2 runs"
+grep -q "^# panel car-flag return, curve sac, 2 runs" "$dir/fig/curves.svg.dat" || fail "no sac curve over 2 runs: $(grep "^#" "$dir/fig/curves.svg.dat")"
+for label in "cosil (2 seeds)" "sac (2 seeds)" "state expert" "uniform random"; do
+  grep -qF "$label" "$dir/fig/curves.svg" || fail "curves.svg has no '$label'"
+done
+echo "ok: cosil plot draws one curve per method over its seeds, with the reference lines, as PNG and SVG"
+passed=$((passed + 1))
+rows=$("$cosil" summarize "$dir/plot" --markdown | grep -c "^| car-flag |")
+[ "$rows" = 2 ] || fail "summarize --markdown: $rows rows for 2 configurations"
+echo "ok: summarize --markdown has one row per configuration"
+passed=$((passed + 1))
+expect_refusal "must be a .png or an .svg" "$cosil" plot "$dir/plot" --out "$dir/fig/curves.jpg"
+expect_refusal "--metric = 'speed'" "$cosil" plot "$dir/plot" --out "$dir/fig/x.png" --metric speed
 echo "program checks: $passed passed, 0 failed"

@@ -1,0 +1,140 @@
+// `cosil plot`: learning curves of run folders, mean ± sample std over the seeds of each configuration, one line
+// per configuration (labelled by what differs: the method, mostly), one panel per domain and metric, with the
+// state expert's and a uniform-random policy's level as reference lines. Drawn by gnuplot (Debian gnuplot-nox),
+// which the program drives: it writes the data (FIGURE.dat, one block per curve, each headed by its panel and
+// label) and the script (FIGURE.gp) beside the figure (FIGURE being the figure's file name, curves.png.dat),
+// then runs gnuplot on them — so every figure can be
+// redrawn or restyled from its own files. gnuplot rather than matplotlib: one small Debian package, no Python at
+// run time, and PNG (cairo) and SVG from the same script.
+#pragma once
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <vector>
+
+#include "runs.hpp"
+
+namespace cosil::app {
+
+/// A quantity of progress.csv to plot.
+struct Metric {
+  std::string name, column, axis;
+  bool has_reference;  // the expert's and the random policy's level exist for it
+};
+inline Metric metric_named(const std::string& name) {
+  if (name == "success") return {name, "eval_success", "success rate", true};
+  if (name == "return") return {name, "eval_return", "return", true};
+  if (name == "alpha") return {name, "alpha", "alpha", false};
+  if (name == "divergence") return {name, "divergence", "divergence D (COSIL)", false};
+  if (name == "entropy") return {name, "entropy", "entropy (SAC and the hybrids)", false};
+  throw Error("--metric = '" + name + "': must be success, return, alpha, divergence or entropy (a comma-separated list draws one panel each)");
+}
+
+namespace detail {
+inline std::string gnuplot_quoted(const std::string& s) {
+  std::string q = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') q += '\\';
+    q += c;
+  }
+  return q + "\"";
+}
+inline std::string number(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+}  // namespace detail
+
+/// Draws `groups` (grouped runs, cosil/apps runs.hpp) into `figure` (.png or .svg). `reference(domain)` gives the
+/// expert's and random policy's mean success and return, or nothing. Returns the number of curves drawn.
+inline int write_figure(const std::vector<Group>& groups, const std::vector<Metric>& metrics,
+                        const std::function<std::optional<Reference>(const std::string&)>& reference,
+                        const std::filesystem::path& figure, const std::string& title) {
+  namespace fs = std::filesystem;
+  const std::string ext = figure.extension().string();
+  if (ext != ".png" && ext != ".svg") throw Error("--out " + figure.string() + ": the figure must be a .png or an .svg file");
+  if (figure.has_parent_path()) fs::create_directories(figure.parent_path());
+  // FIGURE.png.dat and FIGURE.png.gp: a PNG and an SVG of the same name keep their own data and script
+  const fs::path data = figure.string() + ".dat", script = figure.string() + ".gp";
+  std::vector<std::string> domains;
+  for (const auto& g : groups)
+    if (std::find(domains.begin(), domains.end(), g.domain) == domains.end()) domains.push_back(g.domain);
+  const int panels = static_cast<int>(domains.size() * metrics.size());
+  const int cols = std::min(panels, 3), rows = (panels + cols - 1) / cols;
+  static constexpr const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
+                                            "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f"};
+  std::ostringstream dat, gp;
+  dat << "# cosil plot: one block per curve (gnuplot index), columns env_step mean std runs\n";
+  gp << "# cosil plot: redraw with  gnuplot " << script.filename().string() << "\n";
+  if (ext == ".png") gp << "set terminal pngcairo size " << 520 * cols << "," << 380 * rows << " font \"DejaVu Sans,10\" noenhanced\n";
+  else gp << "set terminal svg size " << 520 * cols << "," << 380 * rows << " font \"DejaVu Sans,10\" noenhanced\n";
+  gp << "set output " << detail::gnuplot_quoted(figure.filename().string()) << "\nset grid\nset key noenhanced font \",8\"\n";
+  gp << "set multiplot layout " << rows << "," << cols << (title.empty() ? "" : " title " + detail::gnuplot_quoted(title)) << "\n";
+  int block = 0, curves = 0;
+  for (const auto& domain : domains) {
+    for (const auto& m : metrics) {
+      gp << "set title " << detail::gnuplot_quoted(domain) << "\nset xlabel \"environment steps\"\nset ylabel "
+         << detail::gnuplot_quoted(m.axis) << "\nset key " << (m.name == "success" ? "top left" : "bottom right") << "\n";
+      if (m.name == "success") gp << "set yrange [-0.02:1.02]\n";
+      else gp << "set autoscale y\n";
+      std::vector<std::string> parts;
+      int colour = 0;
+      for (const auto& g : groups) {
+        if (g.domain != domain) continue;
+        const Curve c = curve_of(g, m.column);
+        dat << "# panel " << domain << " " << m.name << ", curve " << g.label << ", " << g.runs.size() << " runs\n";
+        for (std::size_t k = 0; k < c.steps.size(); ++k)
+          dat << detail::number(c.steps[k]) << ' ' << detail::number(c.mean[k]) << ' ' << detail::number(c.std[k]) << ' ' << g.runs.size() << '\n';
+        dat << "\n\n";
+        const std::string lc = std::string("lc rgb \"") + colours[colour++ % 10] + "\"";
+        const std::string name = g.label + " (" + std::to_string(g.runs.size()) + (g.runs.size() == 1 ? " seed)" : " seeds)");
+        parts.push_back(detail::gnuplot_quoted(data.filename().string()) + " index " + std::to_string(block) +
+                        " using 1:($2-$3):($2+$3) with filledcurves " + lc + " fs transparent solid 0.18 noborder notitle");
+        parts.push_back("'' index " + std::to_string(block) + " using 1:2 with lines lw 2 " + lc + " title " + detail::gnuplot_quoted(name));
+        ++block;
+        ++curves;
+      }
+      if (m.has_reference)
+        if (const auto r = reference(domain)) {
+          const bool success = m.name == "success";
+          parts.push_back(detail::number(success ? r->expert_success : r->expert_return) +
+                          " with lines dt 2 lw 1.5 lc rgb \"black\" title \"state expert\"");
+          parts.push_back(detail::number(success ? r->random_success : r->random_return) +
+                          " with lines dt 3 lw 1.5 lc rgb \"gray40\" title \"uniform random\"");
+        }
+      gp << "plot ";
+      for (std::size_t i = 0; i < parts.size(); ++i) gp << (i ? ", \\\n     " : "") << parts[i];
+      gp << "\n";
+    }
+  }
+  gp << "unset multiplot\n";
+  const auto text = [](const std::string& s) { return std::vector<unsigned char>(s.begin(), s.end()); };
+  io::write_atomically(data, text(dat.str()));
+  io::write_atomically(script, text(gp.str()));
+  // gnuplot runs in the figure's folder, so that the script names its files relatively (it can be moved with them)
+  const fs::path folder = figure.has_parent_path() ? figure.parent_path() : fs::path(".");
+  const std::string command = "cd " + detail::gnuplot_quoted(folder.string()) + " && gnuplot " +
+                              detail::gnuplot_quoted(script.filename().string()) + " 2>&1";
+  std::FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) throw Error("cannot run gnuplot");
+  std::string output;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, pipe) != nullptr) output += buf;
+  const int status = ::pclose(pipe);
+  if (status != 0 || !fs::exists(figure)) {
+    if (output.find("not found") != std::string::npos || WEXITSTATUS(status) == 127)
+      throw Error("cosil plot needs gnuplot: apt-get install gnuplot-nox (the data and script are in " + data.string() + ", " +
+                  script.string() + ")");
+    throw Error("gnuplot failed on " + script.string() + ": " + output);
+  }
+  return curves;
+}
+
+}  // namespace cosil::app

@@ -1,0 +1,170 @@
+// The program's view of finished run folders, shared by `cosil summarize` and `cosil plot`: a run's progress.csv
+// as numbers, its run.cfg, the folders found under a path, and runs grouped into curves (the seeds of one
+// configuration) and panels (one per domain).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app.hpp"
+
+namespace cosil::app {
+
+/// progress.csv of one run: the header and the rows as numbers.
+struct Progress {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+  int column(const std::string& name, const std::string& file) const {
+    for (std::size_t i = 0; i < columns.size(); ++i)
+      if (columns[i] == name) return static_cast<int>(i);
+    throw IoError(file + ": no column '" + name + "'");
+  }
+};
+
+inline Progress read_progress(const std::filesystem::path& dir) {
+  const auto file = (dir / "progress.csv").string();
+  std::ifstream in(file);
+  if (!in) throw IoError("cannot read " + file + " (is " + dir.string() + " a run folder?)");
+  Progress p;
+  std::string line;
+  if (!std::getline(in, line)) throw IoError(file + ": empty");
+  std::stringstream header(line);
+  for (std::string c; std::getline(header, c, ',');) p.columns.push_back(c);
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::stringstream fields(line);
+    for (std::string f; std::getline(fields, f, ',');) row.push_back(std::strtod(f.c_str(), nullptr));
+    if (row.size() != p.columns.size())
+      throw IoError(file + ": a row has " + std::to_string(row.size()) + " fields, the header " + std::to_string(p.columns.size()));
+    p.rows.push_back(row);
+  }
+  if (p.rows.empty()) throw IoError(file + ": no evaluation rows");
+  return p;
+}
+
+/// Mean and sample standard deviation (0 for a single value).
+inline std::pair<double, double> mean_std(const std::vector<double>& v) {
+  double m = 0, s = 0;
+  for (double x : v) m += x / static_cast<double>(v.size());
+  for (double x : v) s += (x - m) * (x - m);
+  return {m, v.size() > 1 ? std::sqrt(s / static_cast<double>(v.size() - 1)) : 0.0};
+}
+
+/// One run folder: its configuration and its rows.
+struct Run {
+  std::filesystem::path dir;
+  RunOptions options;
+  Progress progress;
+  /// run.cfg's lines except the seed: the seeds of one configuration share it.
+  std::vector<std::string> configuration() const {
+    std::string text;
+    record::append_lines(options, text);
+    record::append_lines(options.learner, text);
+    record::append_lines(options.train, text);
+    std::vector<std::string> lines;
+    std::istringstream in(text);
+    for (std::string l; std::getline(in, l);)
+      if (l.rfind("seed=", 0) != 0) lines.push_back(l);
+    return lines;
+  }
+};
+
+/// The run folders given: each path is a run folder (it holds run.cfg and progress.csv) or a folder searched for
+/// them (a sweep's folder, runs/); sorted, so that the output does not depend on the file system's order.
+inline std::vector<Run> find_runs(const std::vector<std::filesystem::path>& paths) {
+  namespace fs = std::filesystem;
+  std::set<fs::path> dirs;
+  const auto is_run = [](const fs::path& d) { return fs::exists(d / "run.cfg") && fs::exists(d / "progress.csv"); };
+  for (const auto& p : paths) {
+    if (!fs::is_directory(p)) throw IoError(p.string() + ": not a folder");
+    if (is_run(p)) {
+      dirs.insert(p);
+      continue;
+    }
+    std::size_t found = 0;
+    for (auto it = fs::recursive_directory_iterator(p); it != fs::recursive_directory_iterator(); ++it)
+      if (it->is_directory() && is_run(it->path())) {
+        dirs.insert(it->path());
+        ++found;
+        it.disable_recursion_pending();
+      }
+    if (found == 0) throw IoError(p.string() + ": holds no run folder (run.cfg and progress.csv)");
+  }
+  std::vector<Run> runs;
+  for (const auto& d : dirs) runs.push_back({d, read_run_config(d), read_progress(d)});
+  return runs;
+}
+
+/// The seeds of one configuration: a curve of a figure, a row of a table.
+struct Group {
+  std::string domain, label;
+  std::vector<const Run*> runs;
+};
+
+/// Groups runs by configuration (everything but the seed) and labels each group by what differs between the
+/// groups of the same domain (the method, mostly: "cosil"; several keys: "alpha_mode=fixed alpha_fixed=0.3").
+inline std::vector<Group> group_runs(const std::vector<Run>& runs) {
+  std::map<std::vector<std::string>, Group> by_config;
+  for (const auto& r : runs) {
+    auto& g = by_config[r.configuration()];
+    g.domain = r.options.domain;
+    g.runs.push_back(&r);
+  }
+  std::vector<std::pair<std::vector<std::string>, Group>> groups(by_config.begin(), by_config.end());
+  for (auto& [config, g] : groups) {
+    // the keys whose value differs in another group of the same domain
+    std::vector<std::string> differing;
+    for (const auto& line : config) {
+      const std::string key = line.substr(0, line.find('='));
+      if (key == "domain" || key == "threads") continue;
+      for (const auto& [other, h] : groups)
+        if (h.domain == g.domain && std::find(other.begin(), other.end(), line) == other.end()) {
+          differing.push_back(line);
+          break;
+        }
+    }
+    if (differing.empty()) g.label = g.runs.front()->options.method;
+    else if (differing.size() == 1 && differing[0].rfind("method=", 0) == 0) g.label = differing[0].substr(7);
+    else
+      for (const auto& d : differing) g.label += (g.label.empty() ? "" : " ") + d;
+  }
+  std::vector<Group> out;
+  for (auto& [config, g] : groups) out.push_back(std::move(g));
+  std::stable_sort(out.begin(), out.end(), [](const Group& a, const Group& b) { return a.domain < b.domain; });
+  return out;
+}
+
+/// A group's learning curve in one progress.csv column: per evaluation index (up to the shortest run), the mean
+/// environment step and the mean and sample std of the column over the runs.
+struct Curve {
+  std::vector<double> steps, mean, std;
+};
+inline Curve curve_of(const Group& g, const std::string& column) {
+  std::size_t shortest = SIZE_MAX;
+  for (const Run* r : g.runs) shortest = std::min(shortest, r->progress.rows.size());
+  Curve c;
+  for (std::size_t k = 0; k < shortest; ++k) {
+    std::vector<double> steps, values;
+    for (const Run* r : g.runs) {
+      const auto& row = r->progress.rows[k];
+      steps.push_back(row[static_cast<std::size_t>(r->progress.column("env_step", r->dir.string()))]);
+      values.push_back(row[static_cast<std::size_t>(r->progress.column(column, r->dir.string()))]);
+    }
+    const auto [s, unused] = mean_std(steps);
+    (void)unused;
+    const auto [m, d] = mean_std(values);
+    c.steps.push_back(s);
+    c.mean.push_back(m);
+    c.std.push_back(d);
+  }
+  return c;
+}
+
+}  // namespace cosil::app
