@@ -155,6 +155,7 @@ struct Reader {
   }
   void get(void* p, std::size_t n) {
     need(n);
+    if (n == 0) return;  // p may be an empty vector's null data(), which memcpy must not see (found by fuzzing)
     std::memcpy(p, data.data() + pos, n);
     pos += n;
   }
