@@ -14,7 +14,7 @@ targets=("$@")
 scripts/setup-debian.sh --fuzz >/dev/null  # clang-14 and libFuzzer
 build=build/fuzz
 mkdir -p "$build"
-# the valid seeds, from the normal build's seed writer
+# the valid seeds, from the normal build's seed writer (do not run this while another build uses build/release)
 cmake --preset release >/dev/null
 cmake --build --preset release --target cosil-fuzz-seeds >/dev/null
 build/release/tests/cosil-fuzz-seeds "$build/seeds" >/dev/null
@@ -29,12 +29,15 @@ for t in "${targets[@]}"; do
   cp -n "$build/seeds/$t"/* "$corpus"/ 2>/dev/null || true
   log="$build/fuzz_$t.log"
   # -rss_limit_mb bounds memory (an unbounded allocation is a finding); -timeout a hang
-  "$bin" "$work" "$corpus" -max_total_time="$seconds" -rss_limit_mb=1024 -timeout=10 -max_len=65536 \
+  timer=()
+  [ -x /usr/bin/time ] && timer=(/usr/bin/time -f "%U CPU-s" -o "$build/time_$t")  # CPU time, when Debian's time is there
+  "${timer[@]}" "$bin" "$work" "$corpus" -max_total_time="$seconds" -rss_limit_mb=1024 -timeout=10 -max_len=65536 \
     -print_final_stats=1 -artifact_prefix="$build/crash_${t}_" >"$log" 2>&1 || {
     echo "fuzz.sh: $t found a failure; see $log and $build/crash_${t}_*" >&2; tail -40 "$log" >&2; exit 1; }
   # keep the inputs that add coverage to the committed corpus, minimised
   "$bin" -merge=1 "$corpus" "$work" >"$build/merge_$t.log" 2>&1
   execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | grep -o '[0-9]*$')
   cov=$(grep -o 'cov: [0-9]* ft: [0-9]*' "$log" | tail -1)
-  echo "$t: $execs executions in ${seconds} s, final $cov, corpus $(ls "$corpus" | wc -l) files ($(du -sh "$corpus" | cut -f1))"
+  cpu=$([ -f "$build/time_$t" ] && cat "$build/time_$t" || echo "CPU time not measured")
+  echo "$t: $execs executions in ${seconds} s ($cpu), final $cov, corpus $(ls "$corpus" | wc -l) files ($(du -sh "$corpus" | cut -f1))"
 done

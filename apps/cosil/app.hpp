@@ -61,7 +61,15 @@ inline RunOptions read_run_config(const std::filesystem::path& dir) {
   const auto file = dir / "run.cfg";
   if (!std::filesystem::exists(file)) throw IoError("no run.cfg in " + dir.string() + " (is it a folder written by `cosil train`?)");
   auto kv = record::KeyValues::read(file);
-  kv.rename("checkpoint_interval", "checkpoint_every");  // its name in the run folders of cosil 0.1.0 before resume existed
+  // run folders of cosil 0.1.0 written before some keys existed: checkpoint_every had another name, and the keys of
+  // the hybrids and the asymmetric critic were absent, which meant what their defaults mean
+  kv.rename("checkpoint_interval", "checkpoint_every");
+  const LearnerConfig defaults;
+  kv.absent_means("critic_input", record::format(defaults.critic_input));
+  kv.absent_means("divergence_form", record::format(defaults.divergence_form));
+  kv.absent_means("bc_weight", record::format(defaults.bc_weight));
+  kv.absent_means("bc_fraction", record::format(defaults.bc_fraction));
+  kv.absent_means("advisor_alpha", record::format(defaults.advisor_alpha));
   RunOptions o;
   kv.fill(o);
   kv.fill(o.learner);

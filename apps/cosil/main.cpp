@@ -311,7 +311,7 @@ int summarize(int argc, char** argv) {
   const auto [rm, rs] = mean_std(ret);
   std::printf("%zu runs: final success %.3f +- %.3f, final return %.3f +- %.3f (mean +- sample std)\n", runs.size(), sm, ss, rm, rs);
   if (!curve.empty()) {
-    Group all{"", "", {}};
+    Group all{"", "", {}, ""};
     for (const auto& r : runs) all.runs.push_back(&r);
     const Curve c = curve_of(all, "eval_return"), s = curve_of(all, "eval_success");
     std::ostringstream out;
@@ -329,7 +329,7 @@ int summarize(int argc, char** argv) {
 int plot(int argc, char** argv) {
   std::vector<std::filesystem::path> paths;
   std::string out, metrics_arg = "success", title;
-  int episodes = 100;
+  int episodes = 200;
   bool references = true;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
@@ -344,7 +344,7 @@ int plot(int argc, char** argv) {
           "Learning curves against environment steps: mean +- sample std over the seeds of each configuration, one\n"
           "line per configuration (labelled by what differs between them, e.g. the method), one panel per domain and\n"
           "metric; for success and return the state expert's and a uniform-random policy's level (K episodes,\n"
-          "default 100) as dashed lines. A folder is searched for run folders. Needs gnuplot (gnuplot-nox); the\n"
+          "default 200) as dashed lines. A folder is searched for run folders. Needs gnuplot (gnuplot-nox); the\n"
           "figure's data (FIGURE.dat) and gnuplot script (FIGURE.gp) are written beside it, e.g. curves.png.dat.\n");
       return 0;
     }

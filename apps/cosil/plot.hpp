@@ -73,15 +73,19 @@ inline int write_figure(const std::vector<Group>& groups, const std::vector<Metr
   std::ostringstream dat, gp;
   dat << "# cosil plot: one block per curve (gnuplot index), columns env_step mean std runs\n";
   gp << "# cosil plot: redraw with  gnuplot " << script.filename().string() << "\n";
-  if (ext == ".png") gp << "set terminal pngcairo size " << 520 * cols << "," << 380 * rows << " font \"DejaVu Sans,10\" noenhanced\n";
-  else gp << "set terminal svg size " << 520 * cols << "," << 380 * rows << " font \"DejaVu Sans,10\" noenhanced\n";
+  // the key goes below each panel (it would hide the curves inside): room for it grows with the curves
+  std::size_t most = 1;
+  for (const auto& d : domains) most = std::max<std::size_t>(most, std::count_if(groups.begin(), groups.end(), [&](const Group& g) { return g.domain == d; }));
+  const int height = 330 + 14 * static_cast<int>((most + 2 + 1) / 2);
+  if (ext == ".png") gp << "set terminal pngcairo size " << 560 * cols << "," << height * rows << " font \"DejaVu Sans,10\" noenhanced\n";
+  else gp << "set terminal svg size " << 560 * cols << "," << height * rows << " font \"DejaVu Sans,10\" noenhanced\n";
   gp << "set output " << detail::gnuplot_quoted(figure.filename().string()) << "\nset grid\nset key noenhanced font \",8\"\n";
   gp << "set multiplot layout " << rows << "," << cols << (title.empty() ? "" : " title " + detail::gnuplot_quoted(title)) << "\n";
   int block = 0, curves = 0;
   for (const auto& domain : domains) {
     for (const auto& m : metrics) {
       gp << "set title " << detail::gnuplot_quoted(domain) << "\nset xlabel \"environment steps\"\nset ylabel "
-         << detail::gnuplot_quoted(m.axis) << "\nset key " << (m.name == "success" ? "top left" : "bottom right") << "\n";
+         << detail::gnuplot_quoted(m.axis) << "\nset key below left horizontal maxcols 2\n";
       if (m.name == "success") gp << "set yrange [-0.02:1.02]\n";
       else gp << "set autoscale y\n";
       std::vector<std::string> parts;

@@ -106,10 +106,12 @@ inline std::vector<Run> find_runs(const std::vector<std::filesystem::path>& path
 struct Group {
   std::string domain, label;
   std::vector<const Run*> runs;
+  std::string extra;  // the keys that tell it apart from a group of the same method (group_runs)
 };
 
-/// Groups runs by configuration (everything but the seed) and labels each group by what differs between the
-/// groups of the same domain (the method, mostly: "cosil"; several keys: "alpha_mode=fixed alpha_fixed=0.3").
+/// Groups runs by configuration (everything but the seed) and labels each group by its method (and a memory other
+/// than the default LSTM where memories differ: "sac, memory none"), adding the keys in which it differs from the other groups of its domain
+/// only where that is still ambiguous (an ablation: "cosil alpha_mode=fixed alpha_fixed=0.3").
 inline std::vector<Group> group_runs(const std::vector<Run>& runs) {
   std::map<std::vector<std::string>, Group> by_config;
   for (const auto& r : runs) {
@@ -118,25 +120,33 @@ inline std::vector<Group> group_runs(const std::vector<Run>& runs) {
     g.runs.push_back(&r);
   }
   std::vector<std::pair<std::vector<std::string>, Group>> groups(by_config.begin(), by_config.end());
+  std::map<std::string, std::set<std::string>> memories;  // per domain
+  for (const auto& [config, g] : groups) memories[g.domain].insert(g.runs.front()->options.memory);
   for (auto& [config, g] : groups) {
-    // the keys whose value differs in another group of the same domain
-    std::vector<std::string> differing;
+    const auto& o = g.runs.front()->options;
+    g.label = o.method + (memories[g.domain].size() > 1 && o.memory != "lstm" ? ", memory " + o.memory : "");
+  }
+  for (auto& [config, g] : groups) {
+    bool ambiguous = false;
+    for (const auto& [other, h] : groups) ambiguous |= &h != &g && h.domain == g.domain && h.label == g.label;
+    if (!ambiguous) continue;
+    std::string extra;
     for (const auto& line : config) {
       const std::string key = line.substr(0, line.find('='));
-      if (key == "domain" || key == "threads") continue;
+      if (key == "domain" || key == "method" || key == "memory" || key == "threads") continue;
       for (const auto& [other, h] : groups)
         if (h.domain == g.domain && std::find(other.begin(), other.end(), line) == other.end()) {
-          differing.push_back(line);
+          extra += " " + line;
           break;
         }
     }
-    if (differing.empty()) g.label = g.runs.front()->options.method;
-    else if (differing.size() == 1 && differing[0].rfind("method=", 0) == 0) g.label = differing[0].substr(7);
-    else
-      for (const auto& d : differing) g.label += (g.label.empty() ? "" : " ") + d;
+    g.extra = extra;
   }
   std::vector<Group> out;
-  for (auto& [config, g] : groups) out.push_back(std::move(g));
+  for (auto& [config, g] : groups) {
+    g.label += g.extra;
+    out.push_back(std::move(g));
+  }
   std::stable_sort(out.begin(), out.end(), [](const Group& a, const Group& b) { return a.domain < b.domain; });
   return out;
 }

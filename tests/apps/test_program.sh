@@ -90,10 +90,11 @@ echo "ok: cosil inspect reads a policy, a checkpoint and a run.cfg"
 passed=$((passed + 1))
 head -c 1000 "$dir/cosil-lstm/checkpoint.cosil" > "$dir/torn.cosil"
 expect_refusal "truncated" "$cosil" inspect "$dir/torn.cosil"
-# run folders written before the rename of checkpoint_interval to checkpoint_every still evaluate
-sed -i 's/^checkpoint_every=/checkpoint_interval=/' "$dir/reference/run.cfg"
-"$cosil" eval --run "$dir/reference" --episodes 1 >/dev/null || fail "a run.cfg with checkpoint_interval is refused"
-echo "ok: an older run.cfg (checkpoint_interval) is read"
+# run folders written before the rename of checkpoint_interval to checkpoint_every, and before the hybrids' and the
+# asymmetric critic's keys existed, still evaluate; other missing keys are still refused
+sed -i 's/^checkpoint_every=/checkpoint_interval=/; /^critic_input=/d; /^bc_weight=/d; /^advisor_alpha=/d' "$dir/reference/run.cfg"
+"$cosil" eval --run "$dir/reference" --episodes 1 >/dev/null || fail "an older run.cfg is refused"
+echo "ok: an older run.cfg (checkpoint_interval, no critic_input, bc_weight, advisor_alpha) is read"
 passed=$((passed + 1))
 # cosil plot: one curve per configuration (here the method), mean +- std over its seeds, expert and random lines;
 # PNG and SVG are real files of their kind; summarize --markdown has one row per configuration

@@ -166,6 +166,11 @@ struct KeyValues {
     values.erase(it);
   }
 
+  /// A key that files written before it existed lack: absent, it reads as `value` (the behaviour those runs had).
+  void absent_means(const std::string& key, const std::string& value) {
+    if (!values.count(key)) values[key] = {value, 0};
+  }
+
   /// The raw value of `key`; an error naming it when absent.
   const std::string& text(const std::string& key) {
     auto it = values.find(key);
