@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
 # Fuzzes cosil's file readers with libFuzzer (docs/reliability.md §3): builds each target of tests/fuzz/targets.hpp
+# (parameters, checkpoint, run_config, sweep_file)
 # with clang-14 -fsanitize=fuzzer,address,undefined and COSIL_FUZZING, starts from the seeds and the committed
 # corpus (tests/fuzz/corpus/NAME), runs it for SECONDS of one core, and merges the inputs that found new
 # coverage back into the corpus (minimised: `-merge=1` keeps one input per new feature).
-#   scripts/fuzz.sh [SECONDS (default 600)] [TARGET... (default: parameters checkpoint run_config)]
+#   scripts/fuzz.sh [SECONDS (default 600)] [TARGET... (default: all four)]
 # Prints each target's executions, coverage and corpus size; a crash stops it with the reproducer's path.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-600}
 shift || true
 targets=("$@")
-[ "${#targets[@]}" -gt 0 ] || targets=(parameters checkpoint run_config)
+[ "${#targets[@]}" -gt 0 ] || targets=(parameters checkpoint run_config sweep_file)
 scripts/setup-debian.sh --fuzz >/dev/null  # clang-14 and libFuzzer
 build=build/fuzz
 mkdir -p "$build"
@@ -18,11 +19,12 @@ mkdir -p "$build"
 cmake --preset release >/dev/null
 cmake --build --preset release --target cosil-fuzz-seeds >/dev/null
 build/release/tests/cosil-fuzz-seeds "$build/seeds" >/dev/null
+mkdir -p "$build/seeds/sweep_file" && cp experiments/*.toml "$build/seeds/sweep_file/"  # the paper's sweep files
 for t in "${targets[@]}"; do
   bin="$build/fuzz_$t"
   clang++-14 -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-    -DCOSIL_FUZZING=1 -DCOSIL_FUZZ_TARGET="\"$t\"" -Iinclude -Itests -Iapps/cosil -isystem /usr/include/eigen3 \
-    tests/fuzz/fuzz_main.cpp -o "$bin"
+    -DCOSIL_FUZZING=1 -DCOSIL_HAVE_TOMLPLUSPLUS=1 -DCOSIL_FUZZ_TARGET="\"$t\"" -Iinclude -Itests -Iapps/cosil \
+    -isystem /usr/include/eigen3 tests/fuzz/fuzz_main.cpp apps/cosil/sweep.cpp -ltomlplusplus -o "$bin"
   corpus=tests/fuzz/corpus/$t
   work="$build/work_$t"
   mkdir -p "$corpus" "$work"

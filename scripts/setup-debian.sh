@@ -8,7 +8,7 @@
 #   scripts/setup-debian.sh --fuzz     also clang-14 + libFuzzer, for scripts/fuzz.sh (docs/reliability.md)
 set -euo pipefail
 
-core=(cmake ninja-build g++ libeigen3-dev catch2 gnuplot-nox)  # gnuplot: cosil plot
+core=(cmake ninja-build g++ libeigen3-dev catch2 gnuplot-nox libtomlplusplus-dev)  # cosil plot, cosil sweep
 adapters=(libmujoco-dev libqhull-dev libbox2d-dev libbullet-dev)
 bench=(python3-torch python3-numpy libopenblas0-openmp)
 fuzz=(clang-14 libfuzzer-14-dev)

@@ -89,11 +89,24 @@ endif()
 
 # The fuzz targets (tests/fuzz/targets.hpp): their regression corpus replayed and a mutation sweep of the seeds,
 # built with COSIL_FUZZING as the libFuzzer harnesses of scripts/fuzz.sh are; and the program writing the seeds.
+find_package(tomlplusplus 3 QUIET)
 if(TARGET cosil_cli)
   cosil_add_test(test_fuzz_corpus fuzz/test_corpus.cpp)
   target_compile_definitions(test_fuzz_corpus PRIVATE COSIL_FUZZING=1 COSIL_FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus")
   target_include_directories(test_fuzz_corpus PRIVATE ${PROJECT_SOURCE_DIR}/apps/cosil)
+  if(tomlplusplus_FOUND)  # the sweep-file target
+    target_sources(test_fuzz_corpus PRIVATE ${PROJECT_SOURCE_DIR}/apps/cosil/sweep.cpp)
+    target_link_libraries(test_fuzz_corpus PRIVATE tomlplusplus::tomlplusplus)
+    target_compile_definitions(test_fuzz_corpus PRIVATE COSIL_HAVE_TOMLPLUSPLUS=1)
+  endif()
   add_executable(cosil-fuzz-seeds fuzz/make_seeds.cpp)
   target_link_libraries(cosil-fuzz-seeds PRIVATE cosil cosil_program_flags)
   target_include_directories(cosil-fuzz-seeds PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/apps/cosil)
+endif()
+
+# cosil sweep end to end (when the program has it: toml++ found, apps/CMakeLists.txt)
+if(TARGET cosil_cli AND tomlplusplus_FOUND)
+  add_test(NAME program:sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_sweep.sh $<TARGET_FILE:cosil_cli>
+                                      ${PROJECT_SOURCE_DIR}/experiments)
+  set_tests_properties(program:sweep PROPERTIES LABELS fast)
 endif()

@@ -18,6 +18,7 @@
 #include "options.hpp"
 #include "plot.hpp"
 #include "runs.hpp"
+#include "sweep.hpp"
 
 namespace cosil::app {
 DomainEntry car_flag_entry();
@@ -427,6 +428,19 @@ int inspect(int argc, char** argv) {
   return bad ? 1 : 0;
 }
 
+int sweep(int argc, char** argv) {
+#if COSIL_HAVE_TOMLPLUSPLUS
+  RunOptions o;
+  SweepContext context{train_options(o), [](const std::string& d) { find_domain(d); }, [](const std::string& m) { find_method(m); },
+                       std::filesystem::canonical("/proc/self/exe")};
+  return sweep_command(argc, argv, context);
+#else
+  (void)argc;
+  (void)argv;
+  throw Error("this build of cosil has no sweep: install libtomlplusplus-dev (scripts/setup-debian.sh), then reconfigure");
+#endif
+}
+
 int domains() {
   for (const auto& e : registry())
     std::printf("%-18s %s\n%-18s defaults: %d iterations, %.2g updates/step, gamma %.2g, lr %.2g, alpha lr %.2g, D-bar %.2g, %d eval episodes every %d iterations\n",
@@ -447,6 +461,7 @@ int main(int argc, char** argv) {
       "  eval      evaluate a saved run's policy\n"
       "  summarize final results (mean +- std over runs), a Markdown table, learning curves as CSV\n"
       "  plot      learning curves (mean +- std over seeds) as PNG or SVG, through gnuplot\n"
+      "  sweep     run an experiment's grid of runs from a sweep file (TOML), resumable\n"
       "  inspect   check a policy, checkpoint or run.cfg file and say what it holds\n"
       "  methods   list the methods and what each needs\n"
       "  domains   list the domains and their defaults\n";
@@ -463,6 +478,7 @@ int main(int argc, char** argv) {
     if (command == "summarize") return cosil::app::summarize(argc, argv);
     if (command == "inspect") return cosil::app::inspect(argc, argv);
     if (command == "plot") return cosil::app::plot(argc, argv);
+    if (command == "sweep") return cosil::app::sweep(argc, argv);
     std::fprintf(stderr, "cosil: unknown command '%s'\n%s", argv[1], usage);
     return 2;
   } catch (const cosil::Error& e) {

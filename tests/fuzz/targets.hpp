@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <new>
@@ -16,7 +17,8 @@
 #include <unistd.h>
 #include <vector>
 
-#include "app.hpp"  // the program's run.cfg reader (apps/cosil/app.hpp)
+#include "app.hpp"    // the program's run.cfg reader (apps/cosil/app.hpp)
+#include "sweep.hpp"  // the sweep-file reader (apps/cosil/sweep.cpp, linked with toml++ where it is found)
 #include "core/toy_envs.hpp"
 #include "cosil/core/io.hpp"
 #include "cosil/learner/learner.hpp"
@@ -110,13 +112,55 @@ inline void run_config(const std::uint8_t* data, std::size_t size) {
   refusals_allowed([&] { app::read_run_config(dir); });
 }
 
+#if COSIL_HAVE_TOMLPLUSPLUS
+/// The program's context for a sweep file: the options of cosil train (every configuration field), the domains
+/// and methods of the tables.
+inline const app::SweepContext& sweep_context() {
+  static const app::SweepContext context = [] {
+    app::SweepContext c;
+    app::RunOptions o;
+    const auto add = [&](const char* name, const auto&, const char* help) {
+      std::string flag = name;
+      std::replace(flag.begin(), flag.end(), '_', '-');
+      c.train_options[flag] = help;
+    };
+    visit_fields(o, add);
+    visit_fields(o.learner, add);
+    visit_fields(o.train, add);
+    c.check_domain = [](const std::string& d) {
+      for (const char* known : {"car-flag", "minigrid-memory", "minigrid-crossing", "bumps-1d", "bumps-2d", "lunarlander-p", "lunarlander-v"})
+        if (d == known) return;
+      throw Error("--domain = '" + d + "': unknown domain");
+    };
+    c.check_method = [](const std::string& m) { find_method(m); };
+    c.program = "/bin/false";
+    return c;
+  }();
+  return context;
+}
+
+/// A sweep file, expanded into its cells by `cosil sweep` (--list: nothing runs).
+inline void sweep_file(const std::uint8_t* data, std::size_t size) {
+  const auto file = scratch() / "sweep.toml";
+  put_file(file, data, size);
+  refusals_allowed([&] { app::Sweep::read(file, sweep_context(), 1.0); });
+}
+#endif
+
 /// The targets by name, as scripts/fuzz.sh and the corpus folders (tests/fuzz/corpus/NAME) call them.
 inline void run_target(std::string_view name, const std::uint8_t* data, std::size_t size) {
   if (name == "parameters") parameters(data, size);
   else if (name == "checkpoint") checkpoint(data, size);
   else if (name == "run_config") run_config(data, size);
-  else throw Error("no fuzz target '" + std::string(name) + "' (parameters, checkpoint, run_config)");
+#if COSIL_HAVE_TOMLPLUSPLUS
+  else if (name == "sweep_file") sweep_file(data, size);
+#endif
+  else throw Error("no fuzz target '" + std::string(name) + "' in this build");
 }
+#if COSIL_HAVE_TOMLPLUSPLUS
+inline constexpr const char* target_names[] = {"parameters", "checkpoint", "run_config", "sweep_file"};
+#else
 inline constexpr const char* target_names[] = {"parameters", "checkpoint", "run_config"};
+#endif
 
 }  // namespace cosil::fuzz

@@ -67,6 +67,9 @@ TEST_CASE("the seeds are valid inputs: each reader accepts them", "[fuzz]") {
     fs::remove_all(run);
   }
   CHECK_NOTHROW(app::read_run_config(dir / "run_config"));
+#if COSIL_HAVE_TOMLPLUSPLUS
+  CHECK(app::Sweep::read(dir / "sweep_file" / "main-car-flag.toml", fuzz::sweep_context(), 1.0).cells.size() == 32);
+#endif
 }
 
 TEST_CASE("a mutation sweep of the seeds: every truncation, and byte changes across each file", "[fuzz]") {

@@ -1,0 +1,121 @@
+#!/usr/bin/env bash
+# cosil sweep end to end (apps/cosil/sweep.hpp): a grid of tiny Car-Flag runs expands in a stable order with stable
+# ids, runs on the local pool, is skipped when run again; a sweep killed in the middle (sweep and runs, SIGKILL)
+# continues where it was — finished cells skipped, unfinished ones resumed — to the same files as the cells of a
+# sweep never killed; a failing cell is reported with its log and the others finish; --budget-scale scales the
+# budget; bad sweep files are refused naming the file, the line and the key.
+# And the paper's experiments (experiments/*.toml) expand into their cells.
+#   tests/apps/test_sweep.sh PATH_TO_COSIL EXPERIMENTS_DIR
+set -euo pipefail
+cosil=$1
+experiments=$2
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+passed=0
+fail() { echo "FAIL: $*" >&2; exit 1; }
+ok() { echo "ok: $*"; passed=$((passed + 1)); }
+cat > "$dir/tiny.toml" <<'TOML'
+# four tiny runs: two methods x two seeds
+name = "tiny"
+[budget]
+env_steps = 800
+[fixed]
+domain = "car-flag"
+warmup_episodes = 1
+updates_per_step = 0.02
+batch_episodes = 4
+eval_episodes = 1
+eval_interval = 2
+checkpoint_every = 1
+mlp_hidden = 32
+[grid]
+seed = [0, 1]
+method = ["cosil", "sac"]
+TOML
+ids=$("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --list | awk '{print $2}' | tr '\n' ' ')
+[ "$ids" = "cosil_seed-0 cosil_seed-1 sac_seed-0 sac_seed-1 " ] || fail "cells or their order: $ids"
+grep -q -- "--env-steps 800 " <<< "$("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --list)" || fail "--list does not show the budget"
+grep -q -- "--env-steps 400 " <<< "$("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --list --budget-scale 0.5)" || fail "--budget-scale 0.5"
+ok "the grid expands method-major, seed last, with ids from the values; --budget-scale halves the budget"
+"$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --jobs 2 > "$dir/a.log" || fail "the sweep failed: $(cat "$dir/a.log")"
+for id in cosil_seed-0 cosil_seed-1 sac_seed-0 sac_seed-1; do
+  grep -q '"interrupted": false' "$dir/a/$id/summary.json" || fail "cell $id did not finish"
+done
+grep -q "^method=sac$" "$dir/a/sac_seed-1/run.cfg" && grep -q "^seed=1$" "$dir/a/sac_seed-1/run.cfg" || fail "cell options"
+ok "a sweep of 4 tiny runs completes on 2 jobs, one run folder per cell"
+grep -q "4 finished, 0 to run" <<< "$("$cosil" sweep "$dir/tiny.toml" --out "$dir/a")" || fail "a finished sweep is run again"
+grep -q "4 cells: 4 finished" <<< "$("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --status)" || fail "--status of a finished sweep"
+ok "run again, a finished sweep skips every cell; --status counts them"
+# killed in the middle: the sweep and its run, by SIGKILL (the sweep frozen first, so that it starts nothing more)
+"$cosil" sweep "$dir/tiny.toml" --out "$dir/b" --jobs 1 > "$dir/b.log" 2>&1 &
+sweep_pid=$!
+for _ in $(seq 300); do
+  [ -e "$dir/b/cosil_seed-1/checkpoint.cosil" ] && break
+  sleep 0.05
+done
+kill -STOP "$sweep_pid"
+kill -9 $(pgrep -P "$sweep_pid") "$sweep_pid" 2>/dev/null || true
+wait "$sweep_pid" 2>/dev/null || true
+"$cosil" sweep "$dir/tiny.toml" --out "$dir/b" --status > "$dir/status.log"
+grep -q "1 finished, 1 started" "$dir/status.log" || fail "--status after the kill: $(cat "$dir/status.log")"
+"$cosil" sweep "$dir/tiny.toml" --out "$dir/b" --jobs 1 > "$dir/b2.log" || fail "the sweep does not continue: $(cat "$dir/b2.log")"
+grep -q "start  cosil_seed-1 (resumed)" "$dir/b2.log" || fail "the unfinished cell was not resumed: $(cat "$dir/b2.log")"
+grep -q "start  cosil_seed-0" "$dir/b2.log" && fail "a finished cell was run again"
+for id in cosil_seed-0 cosil_seed-1 sac_seed-0 sac_seed-1; do
+  cmp -s "$dir/a/$id/policy.cosil" "$dir/b/$id/policy.cosil" || fail "cell $id differs from the sweep never killed"
+done
+ok "a sweep killed by SIGKILL continues: the finished cell skipped, the unfinished one resumed, the same files"
+# a failing cell (TD3 on a discrete domain) is reported with its log; the others finish
+cat > "$dir/fails.toml" <<'TOML'
+[budget]
+env_steps = 300
+[fixed]
+domain = "minigrid-memory"
+warmup_episodes = 1
+updates_per_step = 0.02
+batch_episodes = 4
+eval_episodes = 1
+mlp_hidden = 32
+[grid]
+method = ["td3", "cosil"]
+TOML
+if "$cosil" sweep "$dir/fails.toml" --out "$dir/c" > "$dir/c.log" 2>&1; then fail "a sweep with a failing cell exits 0"; fi
+grep -q "FAILED td3" "$dir/c.log" || fail "the failed cell is not reported: $(cat "$dir/c.log")"
+grep -q "supports continuous actions only" "$dir/c.log" || fail "the failed cell's log is not shown"
+grep -q '"interrupted": false' "$dir/c/cosil/summary.json" || fail "the other cell did not finish"
+grep -q "1 failed" <<< "$("$cosil" sweep "$dir/fails.toml" --out "$dir/c" --status)" || fail "--status does not count the failure"
+ok "a failing cell is reported with its log, the others finish, --status counts it"
+# bad sweep files: the file, the line and the key
+expect_refusal() {  # expect_refusal TEXT FILE_CONTENT
+  printf '%s\n' "$2" > "$dir/bad.toml"
+  if msg=$("$cosil" sweep "$dir/bad.toml" --list 2>&1); then fail "accepted: $2"; fi
+  echo "$msg" | grep -qF -- "$1" || fail "the refusal does not say '$1': $msg"
+  ok "refused: $1"
+}
+expect_refusal "bad.toml:2: colour: unknown key" $'name = "x"\ncolour = "blue"\n[grid]\nseed = [0]'
+expect_refusal "bad.toml:3: fixed.lr_actor: not an option of cosil train" $'[fixed]\ndomain = "car-flag"\nlr_actor = [0.1]\n[grid]\nseed = [0]'
+expect_refusal "bad.toml:4: grid.method: --method = 'soc'" $'[fixed]\ndomain = "car-flag"\n[grid]\nmethod = ["soc"]'
+expect_refusal "bad.toml:2: grid.domain: --domain = 'mars'" $'[grid]\ndomain = ["mars"]'
+expect_refusal "bad.toml:4: grid.seed: an empty list makes an empty grid" $'[fixed]\ndomain = "car-flag"\n[grid]\nseed = []'
+expect_refusal "no [grid]" $'[fixed]\ndomain = "car-flag"'
+expect_refusal "bad.toml:2: budget.env_steps: must be an integer >= 1" $'[budget]\nenv_steps = "many"\n[fixed]\ndomain = "car-flag"\n[grid]\nseed = [0]'
+expect_refusal "bad.toml:4: grid.seed: mixes values of different types" $'[fixed]\ndomain = "car-flag"\n[grid]\nseed = [0, "one"]'
+expect_refusal "the value '0' twice would make duplicate cells" $'[fixed]\ndomain = "car-flag"\n[grid]\nseed = [0, 0]'
+expect_refusal "grid.threads: set by the sweep" $'[fixed]\ndomain = "car-flag"\n[grid]\nthreads = [1, 2]'
+expect_refusal "bad.toml:3:" $'[grid]\nseed = [0,\n= 1'
+expect_refusal "bad.toml:2: a table header must start with a name" $'seed = 1\n[~grid]'
+expect_refusal "bad.toml:2: a byte 195: sweep files are ASCII" $'[grid]\nseed = [0] # \xc3\xa9t\xc3\xa9'
+# the paper's experiments: each file expands; the cell counts of experiments/README.md
+declare -A cells=([main-car-flag]=32 [main-bumps-1d]=32 [main-bumps-2d]=32 [main-lunarlander-p]=32 [main-lunarlander-v]=32
+                  [main-minigrid-memory]=28 [minigrid-crossing]=12 [car-flag-alpha]=28 [car-flag-dbar]=28)
+for f in "$experiments"/*.toml; do
+  name=$(basename "$f" .toml)
+  if ! out=$("$cosil" sweep "$f" --list --out "$dir/x" 2>&1); then
+    if echo "$out" | grep -q "adapter, which is off in this build"; then echo "skipped (not counted): $name needs an adapter this build lacks"; continue; fi
+    fail "$name does not expand: $out"
+  fi
+  n=$(echo "$out" | wc -l)
+  [ "$n" = "${cells[$name]:-unknown}" ] || fail "$name expands into $n cells, experiments/README.md says ${cells[$name]:-nothing}"
+  ok "experiments/$name.toml expands into its $n cells"
+done
+echo "sweep checks: $passed passed, 0 failed"
