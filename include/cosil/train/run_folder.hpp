@@ -8,6 +8,7 @@
 #include <csignal>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <sys/types.h>
 #include <system_error>
@@ -114,7 +115,16 @@ class RunFolderLock {
       return -1;  // unreadable: stale
     }
   }
-  static bool alive(long pid) { return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM; }
+  /// Whether process `pid` still runs. A zombie (killed, not yet reaped: its parent died too, and in a container
+  /// the first process may never reap it) holds no lock, though kill(pid, 0) still finds it.
+  static bool alive(long pid) {
+    if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno != EPERM) return false;
+    std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+    std::string text;
+    if (!std::getline(stat, text)) return true;  // no /proc: trust kill()
+    const auto close = text.rfind(')');
+    return close == std::string::npos || close + 2 >= text.size() || (text[close + 2] != 'Z' && text[close + 2] != 'X');
+  }
 
   std::filesystem::path path_;
   bool owner_ = false;
