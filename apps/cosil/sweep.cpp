@@ -82,41 +82,147 @@ std::string tail_of(const fs::path& file, std::size_t lines) {
   return out;
 }
 
+/// The TOML a sweep file may use, checked strictly before toml++ reads it: ASCII; comment lines; table headers
+/// [name] and [[name]]; `key = value` with a bare key; values that are strings (no escapes), integers, floats,
+/// booleans or arrays of them (across lines, with comments and a trailing comma). Why a check in front of the
+/// library: toml++ 3.3.0 (Debian 12) reaches an `unreachable` or a false assumption — undefined behaviour in a
+/// release build — on some malformed input (non-ASCII whitespace, "[~x]", "[2,}"; found by fuzzing, the
+/// reproducers are in tests/fuzz/corpus/sweep_file); text of this subset is well-formed, which toml++ reads right.
+void require_sweep_syntax(const std::vector<unsigned char>& text, const std::string& file) {
+  std::size_t i = 0;
+  int line = 1;
+  const auto fail = [&](const std::string& what) { throw Error(file + ":" + std::to_string(line) + ": " + what); };
+  for (const unsigned char b : text) {
+    if (b == '\n') ++line;
+    if (b >= 0x80 || (b < 0x20 && b != '\n' && b != '\r' && b != '\t'))
+      fail("a byte " + std::to_string(b) + ": sweep files are ASCII text (names, comments and values)");
+  }
+  line = 1;
+  const auto at_end = [&] { return i >= text.size(); };
+  const auto peek = [&] { return at_end() ? '\0' : static_cast<char>(text[i]); };
+  const auto blanks = [&] {
+    while (!at_end() && (peek() == ' ' || peek() == '\t')) ++i;
+  };
+  const auto comment = [&] {  // to the end of the line
+    if (peek() == '#')
+      while (!at_end() && peek() != '\n') ++i;
+  };
+  const auto end_of_line = [&](const char* after) {
+    blanks();
+    comment();
+    if (peek() == '\r') ++i;
+    if (!at_end() && peek() != '\n') fail(std::string("unexpected '") + peek() + "' after " + after);
+    if (!at_end()) {
+      ++i;
+      ++line;
+    }
+  };
+  const auto bare_key = [&](const char* what) {
+    const std::size_t start = i;
+    while (!at_end() && (std::isalnum(static_cast<unsigned char>(peek())) || peek() == '_' || peek() == '-')) ++i;
+    if (i == start) fail(std::string("expected ") + what + " (letters, digits, _ and -)");
+  };
+  // inside an array, newlines and comments may come between the values
+  const auto gap = [&] {
+    while (true) {
+      blanks();
+      comment();
+      if (peek() == '\r') ++i;
+      if (peek() != '\n') return;
+      ++i;
+      ++line;
+    }
+  };
+  std::function<void(int)> value = [&](int depth) {
+    const char c = peek();
+    if (c == '"' || c == '\'') {
+      ++i;
+      while (!at_end() && peek() != c) {
+        if (peek() == '\n') fail("a string must end on its line");
+        if (peek() == '\\') fail("escapes (\\) are not used in sweep files");
+        ++i;
+      }
+      if (at_end()) fail("a string is not closed");
+      ++i;
+    } else if (c == '[') {
+      if (depth > 0) fail("arrays of arrays are not used in sweep files");
+      ++i;
+      gap();
+      while (peek() != ']') {
+        value(depth + 1);
+        gap();
+        if (peek() == ',') {
+          ++i;
+          gap();
+        } else if (peek() != ']') {
+          fail(at_end() ? std::string("an array is not closed") : std::string("expected ',' or ']' in an array, not '") + peek() + "'");
+        }
+      }
+      ++i;
+    } else if (c == 't' || c == 'f') {
+      const std::string word = c == 't' ? "true" : "false";
+      for (const char w : word) {
+        if (peek() != w) fail("expected a value (a string, a number, true, false or a list)");
+        ++i;
+      }
+    } else if (c == '+' || c == '-' || std::isdigit(static_cast<unsigned char>(c))) {
+      if (c == '+' || c == '-') ++i;
+      const auto digits = [&] {
+        const std::size_t start = i;
+        while (!at_end() && std::isdigit(static_cast<unsigned char>(peek()))) ++i;
+        if (i == start) fail("expected a digit in a number");
+      };
+      digits();
+      if (peek() == '.') {
+        ++i;
+        digits();
+      }
+      if (peek() == 'e' || peek() == 'E') {
+        ++i;
+        if (peek() == '+' || peek() == '-') ++i;
+        digits();
+      }
+    } else {
+      fail(at_end() ? std::string("expected a value at the end of the file")
+                    : std::string("expected a value (a string, a number, true, false or a list), not '") + c + "'");
+    }
+  };
+  while (!at_end()) {
+    blanks();
+    const char c = peek();
+    if (c == '#' || c == '\n' || c == '\r' || at_end()) {
+      end_of_line("a blank");
+    } else if (c == '[') {
+      ++i;
+      const bool array = peek() == '[';
+      if (array) ++i;
+      blanks();
+      bare_key("a table name");
+      blanks();
+      for (int k = array ? 2 : 1; k > 0; --k) {
+        if (peek() != ']') fail("a table header must be [name] or [[name]]");
+        ++i;
+      }
+      end_of_line("a table header");
+    } else {
+      bare_key("a key");
+      blanks();
+      if (peek() != '=') fail("expected '=' after a key");
+      ++i;
+      blanks();
+      value(0);
+      end_of_line("a value");
+    }
+  }
+}
+
 }  // namespace
 
 Sweep Sweep::read(const fs::path& file, const SweepContext& context, double budget_scale) {
   if (!fs::exists(file)) throw IoError("no sweep file " + file.string());
   const auto bytes = io::read_all(file);
   if (bytes.size() > (1u << 20)) throw Error(file.string() + ": " + std::to_string(bytes.size()) + " bytes (a sweep file is at most 1 MiB)");
-  // ASCII only: toml++ 3.3 (Debian 12) reaches an `unreachable` in its whitespace test on some non-ASCII code points
-  // (found by fuzzing, tests/fuzz/corpus/sweep_file/crash-toml-unreachable.toml), and a sweep file's names and
-  // values are ASCII anyway
-  int line = 1;
-  for (const unsigned char b : bytes) {
-    if (b == '\n') ++line;
-    if (b >= 0x80 || (b < 0x20 && b != '\n' && b != '\r' && b != '\t'))
-      throw Error(file.string() + ":" + std::to_string(line) + ": a byte " + std::to_string(b) +
-                  ": sweep files are ASCII text (names, comments and values)");
-  }
-  // and a table header must open with a name: toml++ 3.3 assumes it does ("[~x]" reaches an assumption that is
-  // false: undefined behaviour in a release build; found by fuzzing, corpus crash-toml-header.toml)
-  line = 0;
-  for (std::size_t i = 0; i < bytes.size(); ++i) {
-    if (i > 0 && bytes[i - 1] != '\n') continue;
-    ++line;
-    std::size_t j = i;
-    const auto blank = [&] {
-      while (j < bytes.size() && (bytes[j] == ' ' || bytes[j] == '\t')) ++j;
-    };
-    blank();
-    if (j >= bytes.size() || bytes[j] != '[') continue;
-    ++j;
-    if (j < bytes.size() && bytes[j] == '[') ++j;
-    blank();
-    const unsigned char c = j < bytes.size() ? bytes[j] : '\n';
-    if (!(std::isalnum(c) || c == '_' || c == '-' || c == '"' || c == '\''))
-      throw Error(file.string() + ":" + std::to_string(line) + ": a table header must start with a name ([budget], [fixed], [grid], [[grid]])");
-  }
+  require_sweep_syntax(bytes, file.string());
   toml::table doc;
   try {
     doc = toml::parse(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), file.string());

@@ -103,7 +103,9 @@ expect_refusal "bad.toml:4: grid.seed: mixes values of different types" $'[fixed
 expect_refusal "the value '0' twice would make duplicate cells" $'[fixed]\ndomain = "car-flag"\n[grid]\nseed = [0, 0]'
 expect_refusal "grid.threads: set by the sweep" $'[fixed]\ndomain = "car-flag"\n[grid]\nthreads = [1, 2]'
 expect_refusal "bad.toml:3:" $'[grid]\nseed = [0,\n= 1'
-expect_refusal "bad.toml:2: a table header must start with a name" $'seed = 1\n[~grid]'
+expect_refusal "bad.toml:2: expected a table name" $'seed = 1\n[~grid]'
+expect_refusal "bad.toml:2: expected a value (a string, a number, true, false or a list), not '}'" $'[grid]\nseed = [2,}'
+expect_refusal "bad.toml:1: escapes" $'name = "a\\tb"\n[grid]\nseed = [0]'
 expect_refusal "bad.toml:2: a byte 195: sweep files are ASCII" $'[grid]\nseed = [0] # \xc3\xa9t\xc3\xa9'
 # the paper's experiments: each file expands; the cell counts of experiments/README.md
 declare -A cells=([main-car-flag]=32 [main-bumps-1d]=32 [main-bumps-2d]=32 [main-lunarlander-p]=32 [main-lunarlander-v]=32
