@@ -446,7 +446,7 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
     return 0;
   }
   int done = 0, started = 0, failed = 0;
-  std::vector<const SweepCell*> todo;
+  std::vector<const SweepCell*> waiting;  // the cells not finished yet, in sweep order
   for (const auto& c : sweep.cells) {
     const fs::path d = dir / c.id;
     if (finished(d)) {
@@ -455,12 +455,12 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
     }
     if (fs::exists(dir / "logs" / (c.id + ".failed"))) ++failed;
     else if (resumable(d)) ++started;
-    todo.push_back(&c);
+    waiting.push_back(&c);
   }
   if (status) {
     std::printf("sweep %s (%s): %zu cells: %d finished, %d started (will resume), %d failed, %zu waiting\n", sweep.name.c_str(),
-                dir.string().c_str(), sweep.cells.size(), done, started, failed, todo.size() - static_cast<std::size_t>(started + failed));
-    for (const SweepCell* c : todo)
+                dir.string().c_str(), sweep.cells.size(), done, started, failed, waiting.size() - static_cast<std::size_t>(started + failed));
+    for (const SweepCell* c : waiting)
       if (fs::exists(dir / "logs" / (c->id + ".failed"))) std::printf("  failed: %s (log %s)\n", c->id.c_str(), (dir / "logs" / (c->id + ".log")).string().c_str());
     return 0;
   }
@@ -472,7 +472,7 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
                 std::to_string(jobs * threads) + " cores; this machine has " + std::to_string(cores) + " (runs never share a core)");
   fs::create_directories(dir / "logs");
   std::printf("sweep %s: %zu cells, %d finished, %zu to run (%d to resume); %d at a time x %d thread(s) -> %s\n", sweep.name.c_str(),
-              sweep.cells.size(), done, todo.size(), started, jobs, threads, dir.string().c_str());
+              sweep.cells.size(), done, waiting.size(), started, jobs, threads, dir.string().c_str());
   std::fflush(stdout);
   auto previous = std::signal(SIGINT, on_sweep_sigint);
   struct Slot {
@@ -485,7 +485,7 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
   int ran = 0, failures = 0, running = 0;
   double seconds_per_cell = 0;
   const auto launch = [&](std::size_t s) {
-    const SweepCell& c = *todo[next++];
+    const SweepCell& c = *waiting[next++];
     const fs::path d = dir / c.id;
     const bool resume = resumable(d) && !finished(d);
     const auto args = train_arguments(c, d, threads, resume);
@@ -520,7 +520,7 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
     std::printf("  start  %s%s\n", c.id.c_str(), resume ? " (resumed)" : "");
     std::fflush(stdout);
   };
-  for (std::size_t s = 0; s < slots.size() && next < todo.size(); ++s) launch(s);
+  for (std::size_t s = 0; s < slots.size() && next < waiting.size(); ++s) launch(s);
   while (running > 0) {
     int status = 0;
     const pid_t pid = ::waitpid(-1, &status, 0);
@@ -538,7 +538,7 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
     if (code == 0 && finished(dir / c.id)) {
       ++ran;
       seconds_per_cell += (took - seconds_per_cell) / ran;
-      const std::size_t left = todo.size() - next + static_cast<std::size_t>(running);
+      const std::size_t left = waiting.size() - next + static_cast<std::size_t>(running);
       std::printf("  done   %s (%s) — %d/%zu finished, %d running, %d failed, ETA %s\n", c.id.c_str(), duration(took).c_str(),
                   done + ran, sweep.cells.size(), running, failures,
                   duration(seconds_per_cell * static_cast<double>(left) / jobs).c_str());
@@ -552,7 +552,7 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
                   tail_of(dir / "logs" / (c.id + ".log"), 5).c_str());
     }
     std::fflush(stdout);
-    if (!sweep_interrupted.load() && next < todo.size()) launch(static_cast<std::size_t>(it - slots.begin()));
+    if (!sweep_interrupted.load() && next < waiting.size()) launch(static_cast<std::size_t>(it - slots.begin()));
   }
   std::signal(SIGINT, previous);
   if (sweep_interrupted.load()) {
