@@ -122,6 +122,7 @@ TEST_CASE("one run per folder: a held lock refuses a second run, a stale one is 
   {
     RunFolderLock first(dir);
     CHECK(std::filesystem::exists(dir / ".lock"));
+    CHECK(RunFolderLock::holder(dir) == "process " + std::to_string(::getpid()));
     RunFolderLock again(dir);  // the same process: shared
     // a lock held by another live process (pid 1 is always alive)
     std::filesystem::remove(dir / ".lock");
@@ -130,10 +131,27 @@ TEST_CASE("one run per folder: a held lock refuses a second run, a stale one is 
   }
   // a lock whose process is gone (a pid above the kernel's maximum) is stale
   io::write_atomically(dir / ".lock", std::vector<unsigned char>{'9', '9', '9', '9', '9', '9', '9', '9'});
+  char host[256] = {};
+  REQUIRE(::gethostname(host, sizeof host - 1) == 0);
   {
     RunFolderLock taken(dir);
-    CHECK(text_of(dir / ".lock") == std::to_string(::getpid()));
+    CHECK(text_of(dir / ".lock") == std::to_string(::getpid()) + "@" + host);
   }
+  CHECK(!std::filesystem::exists(dir / ".lock"));
+  // the same host named: checked as before (a stale pid is taken over)
+  const auto text = [](const std::string& s) { return std::vector<unsigned char>(s.begin(), s.end()); };
+  io::write_atomically(dir / ".lock", text(std::string("99999999@") + host));
+  CHECK(RunFolderLock::holder(dir).empty());  // stale
+  { RunFolderLock taken(dir); }
+  // a lock held from another host (a cluster's shared file system) cannot be checked here: refused, naming both
+  io::write_atomically(dir / ".lock", text("99999999@some-other-node"));
+  CHECK(RunFolderLock::holder(dir) == "process 99999999 on host some-other-node");
+  CHECK_THROWS_WITH(RunFolderLock(dir), Catch::Contains("locked by process 99999999 on host some-other-node") &&
+                                            Catch::Contains("remove the lock file"));
+  std::filesystem::remove(dir / ".lock");
+  // a lock whose text is not PID[@HOST] is unreadable, hence stale
+  io::write_atomically(dir / ".lock", text("12ab"));
+  { RunFolderLock taken(dir); }
   CHECK(!std::filesystem::exists(dir / ".lock"));
   // a folder that cannot be created is named
   io::write_atomically(dir / "file", std::vector<unsigned char>{'x'});

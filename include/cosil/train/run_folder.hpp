@@ -1,6 +1,8 @@
-// cosil/train/run_folder.hpp — one run per folder. A training run holds `DIR/.lock` (its process id) while it
-// writes DIR; a second run on the same folder is refused naming the owner, and a lock whose process is gone
-// (the run was killed, even by SIGKILL) is stale and taken over. The program also refuses to start over a
+// cosil/train/run_folder.hpp — one run per folder. A training run holds `DIR/.lock` (its process id and host)
+// while it writes DIR; a second run on the same folder is refused naming the owner, and a lock whose process is
+// gone (the run was killed, even by SIGKILL) is stale and taken over. On a shared file system (a cluster) a lock
+// held from another host cannot be checked from here: it is refused naming that host and process, and is removed
+// by hand once that run is known to be gone. The program also refuses to start over a
 // folder that already holds a run's files unless told to overwrite (cosil train --overwrite).
 #pragma once
 
@@ -13,6 +15,7 @@
 #include <sys/types.h>
 #include <system_error>
 #include <unistd.h>
+#include <utility>
 #include <vector>
 
 #include "cosil/core/error.hpp"
@@ -55,8 +58,9 @@ class RunFolderLock {
     // the pid goes into a private file first, which link() then puts in place atomically: a lock is never seen
     // without its owner's pid
     const std::string pid = std::to_string(::getpid());
+    const std::string owner = pid + "@" + host();
     const auto mine = dir / (".lock." + pid);
-    io::write_atomically(mine, std::vector<unsigned char>(pid.begin(), pid.end()));
+    io::write_atomically(mine, std::vector<unsigned char>(owner.begin(), owner.end()));
     struct Remove {
       std::filesystem::path p;
       ~Remove() { ::unlink(p.c_str()); }
@@ -68,7 +72,11 @@ class RunFolderLock {
         return;
       }
       if (errno != EEXIST) throw IoError("cannot create the lock file " + path_.string() + ": " + std::strerror(errno));
-      const long holder = read_pid();
+      const auto [holder, holder_host] = read_owner(path_);
+      if (!holder_host.empty() && holder_host != host())
+        throw Error("run folder " + dir.string() + " is locked by process " + std::to_string(holder) + " on host " + holder_host +
+                    " (" + path_.string() + "), which cannot be checked from " + host() +
+                    "; wait for that run to end, or remove the lock file if it is known to be gone");
       if (holder == static_cast<long>(::getpid())) return;  // ours already
       if (holder > 0 && alive(holder))
         throw Error("run folder " + dir.string() + " is in use by process " + std::to_string(holder) + " (" + path_.string() +
@@ -82,6 +90,15 @@ class RunFolderLock {
   }
   RunFolderLock(const RunFolderLock&) = delete;
   RunFolderLock& operator=(const RunFolderLock&) = delete;
+
+  /// Who may hold `dir`'s lock now: "process PID" (alive on this host) or "process PID on host HOST" (another
+  /// host's, which cannot be checked from here); empty when the folder is free or its lock is stale.
+  static std::string holder(const std::filesystem::path& dir) {
+    const auto [pid, owner_host] = read_owner(dir / ".lock");
+    if (pid <= 0) return "";
+    if (!owner_host.empty() && owner_host != host()) return "process " + std::to_string(pid) + " on host " + owner_host;
+    return alive(pid) ? "process " + std::to_string(pid) : "";
+  }
 
  private:
   /// The temporary files of atomic writes (NAME.tmpPID, NAME.linkPID, cosil/core/io.hpp) and of locking
@@ -104,15 +121,26 @@ class RunFolderLock {
       }
     }
   }
-  long read_pid() const {
+  /// This machine's name (a lock names the host its process runs on).
+  static std::string host() {
+    char name[256] = {};
+    if (::gethostname(name, sizeof name - 1) != 0 || name[0] == '\0') return "unknown-host";
+    return name;
+  }
+  /// The lock's "PID@HOST" (a lock of an older version holds the PID alone: this host); {-1, ""} when unreadable.
+  static std::pair<long, std::string> read_owner(const std::filesystem::path& lock) {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path_, ec)) return -1;
+    if (!std::filesystem::is_regular_file(lock, ec)) return {-1, ""};
     try {
-      const auto bytes = io::read_all(path_);
+      const auto bytes = io::read_all(lock);
       const std::string text(bytes.begin(), bytes.end());
-      return text.empty() ? -1 : std::stol(text);
+      const auto at = text.find('@');
+      std::size_t used = 0;
+      const long pid = std::stol(text.substr(0, at), &used);
+      if (used != (at == std::string::npos ? text.size() : at)) return {-1, ""};
+      return {pid, at == std::string::npos ? "" : text.substr(at + 1)};
     } catch (const std::exception&) {
-      return -1;  // unreadable: stale
+      return {-1, ""};  // unreadable: stale
     }
   }
   /// Whether process `pid` still runs. A zombie (killed, not yet reaped: its parent died too, and in a container

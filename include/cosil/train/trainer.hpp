@@ -21,8 +21,9 @@
 //                 the loop's (schedule position, random streams, rows so far, the replay buffer); the one before
 //                 is kept as checkpoint.prev.cosil. TrainConfig::resume continues from it bit for bit
 //                 (docs/reliability.md §1).
-// A progress line goes to the terminal when stderr is one. SIGINT (Ctrl-C) ends the run cleanly: the
-// current episode is dropped, the results so far and a checkpoint are written, and resume continues it.
+// A progress line goes to the terminal when stderr is one. SIGINT (Ctrl-C) or SIGTERM (what `kill`, Slurm's time
+// limit and scancel send before SIGKILL) ends the run cleanly: the current episode is dropped, the results so far
+// and a checkpoint are written, and resume continues it.
 // The guard: a non-finite statistic (loss, α, ...) or parameter after an update, or a non-finite observation or
 // reward from the environment, stops the run at once with TrainResult::stopped naming the quantity, the update
 // (or environment step) and the method; the last good policy.cosil / checkpoint.cosil and the rows so far stay,
@@ -163,6 +164,7 @@ class Trainer {
     auto& stop = detail::interrupt_flag();
     stop.store(false);
     auto previous = std::signal(SIGINT, detail::cosil_on_sigint);
+    auto previous_term = std::signal(SIGTERM, detail::cosil_on_sigint);
     start_ = now() - elapsed_;
     terminal_ = config_.progress_line && ::isatty(STDERR_FILENO);
 
@@ -214,6 +216,7 @@ class Trainer {
     write_summary();
     if (terminal_) std::fprintf(stderr, "\n");
     std::signal(SIGINT, previous);
+    std::signal(SIGTERM, previous_term);
     return result_;
   }
 
