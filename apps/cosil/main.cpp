@@ -31,6 +31,7 @@ DomainEntry lunarlander_v_entry();
 #if COSIL_HAVE_MUJOCO
 DomainEntry bumps_1d_entry();
 DomainEntry bumps_2d_entry();
+DomainEntry bumps_2d_penalty_entry();
 #endif
 
 namespace {
@@ -40,6 +41,7 @@ std::vector<DomainEntry> registry() {
 #if COSIL_HAVE_MUJOCO
   r.push_back(bumps_1d_entry());
   r.push_back(bumps_2d_entry());
+  r.push_back(bumps_2d_penalty_entry());
 #endif
 #if COSIL_HAVE_BOX2D
   r.push_back(lunarlander_p_entry());
@@ -55,6 +57,7 @@ const std::map<std::string, std::string>& unavailable() {
 #if !COSIL_HAVE_MUJOCO
       {"bumps-1d", "needs the MuJoCo adapter, which is off in this build (install libmujoco-dev and libqhull-dev, then reconfigure)"},
       {"bumps-2d", "needs the MuJoCo adapter, which is off in this build (install libmujoco-dev and libqhull-dev, then reconfigure)"},
+      {"bumps-2d-penalty", "needs the MuJoCo adapter, which is off in this build (install libmujoco-dev and libqhull-dev, then reconfigure)"},
 #endif
 #if !COSIL_HAVE_BOX2D
       {"lunarlander-p", "needs the Box2D adapter, which is off in this build (install libbox2d-dev, then reconfigure)"},

@@ -7,10 +7,12 @@
 #include "cosil/adapters/mujoco/bumps_1d.hpp"
 #include "cosil/core/check_env.hpp"
 #include "cosil/adapters/mujoco/bumps_2d.hpp"
+#include "cosil/adapters/mujoco/bumps_2d_penalty.hpp"
 
 using namespace cosil;
 using mujoco::Bumps1D;
 using mujoco::Bumps2D;
+using mujoco::Bumps2DPenalty;
 
 namespace {
 // 30 random actions from `seed`: observations, the exact deflection and rewards, for the determinism checks.
@@ -398,6 +400,90 @@ TEST_CASE("Bumps-2D: same seed, same trajectory; bad input is rejected", "[mujoc
   CHECK_THROWS_WITH(Bumps2D(Bumps2D::Options{false, 2}), Catch::Contains("fixed_layout = 2"));
 }
 
+// ---------------------------------------------------------------------------------------------------------------
+// Bumps-2D with a penalty (docs/domains.md §2.9)
+
+TEST_CASE("Bumps-2D-penalty: the touched flags are observed, an early Stay on the large bump costs 100", "[mujoco][bumps-2d-penalty]") {
+  Bumps2DPenalty env;
+  auto o = env.reset_layout(0, 1, 3, 1, 1, 1);
+  CHECK(o == Bumps2DPenalty::Observation{0.0f, 1 / 3.0f, 0.5f, 0.0f, 0.0f});
+  auto st = env.step(Bumps2D::Stay);  // the first Stay, on no bump: nothing, no end
+  CHECK(st.reward == 0.0);
+  CHECK_FALSE(st.done());
+  CHECK(env.stays() == 1);
+  st = env.step(Bumps2D::Right);  // onto the small bump: its flag is in the observation
+  CHECK(st.observation == Bumps2DPenalty::Observation{1 / 3.0f, 1 / 3.0f, 0.25f, 0.0f, 1.0f});
+  env.step(Bumps2D::Right);
+  st = env.step(Bumps2D::Right);  // onto the large bump
+  CHECK(st.observation[3] == 1.0f);
+  CHECK(st.observation[2] == 0.0f);  // θ = 0: the large deflection
+  st = env.step(Bumps2D::Stay);      // both touched: the task's reward, and the end
+  CHECK(st.reward == 1.0);
+  CHECK(st.success);
+  CHECK(st.terminated);
+
+  SECTION("two Stays end the episode, wherever they are") {
+    env.reset_layout(0, 1, 3, 1, 1, 1);
+    CHECK_FALSE(env.step(Bumps2D::Stay).done());
+    env.step(Bumps2D::Right);
+    st = env.step(Bumps2D::Stay);
+    CHECK(st.terminated);
+    CHECK(st.reward == 0.0);
+    CHECK_FALSE(st.success);
+  }
+  SECTION("the expert on the reference's fixed layout misses the small bump and pays 100 twice") {
+    env.reset_layout(0, 0, 3, 2, 1, 1);
+    mujoco::Bumps2DExpert expert;
+    double ret = 0;
+    int steps = 0;
+    do {
+      st = env.step(expert(env.state()));
+      ret += st.reward;
+      ++steps;
+    } while (!st.done());
+    CHECK(steps == 7);  // 3 right, 2 forward, 2 stays
+    CHECK(ret == 2 * Bumps2DPenalty::penalty);
+    CHECK(st.terminated);
+    CHECK_FALSE(st.success);
+  }
+  SECTION("without Stays, the 100-step limit truncates") {
+    env.reset_layout(0, 1, 3, 1, 1, 1);
+    int steps = 0;
+    do {
+      st = env.step(steps % 2 ? Bumps2D::Left : Bumps2D::Right);
+      ++steps;
+    } while (!st.done());
+    CHECK(steps == 100);
+    CHECK(st.truncated);
+  }
+}
+
+// The expert goes to the large bump and stays: it succeeds (return 1) when its path crossed the small bump and
+// otherwise stays there twice (return −200), the same episodes in which it fails on Bumps-2D.
+TEST_CASE("Bumps-2D-penalty: the expert's episodes return 1 or -200, as often as it succeeds on Bumps-2D", "[mujoco][bumps-2d-penalty]") {
+  Bumps2DPenalty env;
+  mujoco::Bumps2DExpert expert;
+  Rng rng(13);
+  int success = 0, n = 300;
+  for (int ep = 0; ep < n; ++ep) {
+    env.reset(rng);
+    double ret = 0;
+    Step<Bumps2DPenalty::Observation> st;
+    do {
+      st = env.step(expert(env.state()));
+      ret += st.reward;
+    } while (!st.done());
+    INFO("episode " << ep);
+    CHECK((ret == 1.0) == st.success);
+    if (!st.success) CHECK(ret == 2 * Bumps2DPenalty::penalty);
+    success += st.success;
+  }
+  // the same draws on Bumps-2D: the same layouts, the same successes
+  CHECK(success / double(n) == expert_success_rate<Bumps2D, mujoco::Bumps2DExpert>(n, 13));
+  CHECK(success > 0);
+  CHECK(success < n / 2);
+}
+
 TEST_CASE("MuJoCo layer: compile errors, missing names and divergence become clear exceptions", "[mujoco]") {
   CHECK_THROWS_AS(mujoco::compile_model("<mujoco><worldbody><body><geom type=\"nonsense\"/></body></worldbody></mujoco>",
                                         "broken"),
@@ -423,7 +509,7 @@ TEST_CASE("MuJoCo layer: compile errors, missing names and divergence become cle
   CHECK(a.data() != b.data());
 }
 
-TEST_CASE("check_env passes Bumps-1D and Bumps-2D with their experts", "[mujoco][check_env]") {
+TEST_CASE("check_env passes Bumps-1D, Bumps-2D and Bumps-2D-penalty with their experts", "[mujoco][check_env]") {
   Rng rng(7);
   Bumps1D one;
   mujoco::Bumps1DExpert one_expert;
@@ -433,6 +519,10 @@ TEST_CASE("check_env passes Bumps-1D and Bumps-2D with their experts", "[mujoco]
   Bumps2D two;
   mujoco::Bumps2DExpert two_expert;
   r = check_env(two, two_expert, rng);
+  INFO(r.text());
+  CHECK(r.ok());
+  Bumps2DPenalty penalised;
+  r = check_env(penalised, two_expert, rng);
   INFO(r.text());
   CHECK(r.ok());
 }
