@@ -6,12 +6,14 @@
 #   scripts/setup-debian.sh --minimal  build + tests only (the adapters are then reported as off)
 #   scripts/setup-debian.sh --bench    also PyTorch + OpenBLAS-OpenMP, for the reference benchmarks in bench/
 #   scripts/setup-debian.sh --fuzz     also clang-14 + libFuzzer, for scripts/fuzz.sh (docs/reliability.md)
+#   scripts/setup-debian.sh --slurm    also Slurm + munge, for scripts/slurm-single-node.sh and its test
 set -euo pipefail
 
 core=(cmake ninja-build g++ libeigen3-dev catch2 gnuplot-nox libtomlplusplus-dev)  # cosil plot, cosil sweep
 adapters=(libmujoco-dev libqhull-dev libbox2d-dev libbullet-dev)
 bench=(python3-torch python3-numpy libopenblas0-openmp)
 fuzz=(clang-14 libfuzzer-14-dev)
+slurm=(slurmctld slurmd slurm-client munge)
 
 want=("${core[@]}")
 with_adapters=1
@@ -20,7 +22,8 @@ for arg in "$@"; do
     --minimal) with_adapters=0 ;;
     --bench) want+=("${bench[@]}") ;;
     --fuzz) want+=("${fuzz[@]}") ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    --slurm) want+=("${slurm[@]}") ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     *) echo "setup-debian.sh: unknown option '$arg' (try --help)" >&2; exit 2 ;;
   esac
 done

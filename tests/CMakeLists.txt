@@ -109,4 +109,9 @@ if(TARGET cosil_cli AND tomlplusplus_FOUND)
   add_test(NAME program:sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_sweep.sh $<TARGET_FILE:cosil_cli>
                                       ${PROJECT_SOURCE_DIR}/experiments)
   set_tests_properties(program:sweep PROPERTIES LABELS fast)
+  # cosil sweep --slurm on a one-node Slurm cluster; skipped (77) without Slurm or root, except under
+  # COSIL_REQUIRE_SLURM=1 (CI installs Slurm and sets it). RUN_SERIAL: it starts daemons on fixed ports.
+  add_test(NAME program:slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_slurm.sh $<TARGET_FILE:cosil_cli>
+                                      ${PROJECT_SOURCE_DIR}/scripts/slurm-single-node.sh)
+  set_tests_properties(program:slurm PROPERTIES LABELS fast SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 900)
 endif()

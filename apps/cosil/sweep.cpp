@@ -10,6 +10,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fcntl.h>
 #include <fstream>
 #include <iterator>
@@ -22,6 +23,7 @@
 
 #include "cosil/core/error.hpp"
 #include "cosil/core/io.hpp"
+#include "cosil/train/run_folder.hpp"
 
 namespace cosil::app {
 namespace fs = std::filesystem;
@@ -62,8 +64,6 @@ bool resumable(const fs::path& dir) {
   return fs::exists(dir / "run.cfg") && (fs::exists(dir / "checkpoint.cosil") || fs::exists(dir / "checkpoint.prev.cosil"));
 }
 
-std::atomic<bool> sweep_interrupted{false};
-extern "C" void on_sweep_sigint(int) { sweep_interrupted.store(true); }
 
 std::string duration(double s) {
   char buf[32];
@@ -392,11 +392,186 @@ std::string shell_line(const fs::path& program, const std::vector<std::string>& 
 
 }  // namespace
 
+namespace {
+
+/// A word for a shell script: single-quoted ('\'' for a quote inside).
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+/// "3,7,9-12" → the cell indices it names (sorted, each once); every index must be a cell of the sweep.
+std::vector<int> parse_cell_list(const std::string& text, std::size_t cells) {
+  std::set<int> chosen;
+  std::size_t at = 0;
+  const auto bad = [&](const std::string& why) { return Error("--cells '" + text + "': " + why); };
+  const auto number = [&](const std::string& v) {
+    int x = -1;
+    const auto r = std::from_chars(v.data(), v.data() + v.size(), x);
+    if (v.empty() || r.ec != std::errc() || r.ptr != v.data() + v.size() || x < 0) throw bad("'" + v + "' is not a cell index");
+    if (static_cast<std::size_t>(x) >= cells)
+      throw bad("cell " + v + " does not exist (the sweep has cells 0 to " + std::to_string(cells - 1) + ")");
+    return x;
+  };
+  if (text.empty()) throw bad("names no cell");
+  while (at <= text.size()) {
+    const auto comma = std::min(text.find(',', at), text.size());
+    const std::string part = text.substr(at, comma - at);
+    const auto dash = part.find('-');
+    if (dash == std::string::npos) chosen.insert(number(part));
+    else {
+      const int lo = number(part.substr(0, dash)), hi = number(part.substr(dash + 1));
+      if (hi < lo) throw bad("the range " + part + " is empty");
+      for (int i = lo; i <= hi; ++i) chosen.insert(i);
+    }
+    at = comma + 1;
+  }
+  return {chosen.begin(), chosen.end()};
+}
+
+/// The indices as the shortest list of ranges ("0-2,5").
+std::string cell_list_text(const std::vector<int>& cells) {
+  std::string t;
+  for (std::size_t i = 0; i < cells.size();) {
+    std::size_t j = i;
+    while (j + 1 < cells.size() && cells[j + 1] == cells[j] + 1) ++j;
+    t += (t.empty() ? "" : ",") + std::to_string(cells[i]) + (j > i ? "-" + std::to_string(cells[j]) : "");
+    i = j + 1;
+  }
+  return t;
+}
+
+/// The command's standard output and exit status (stderr joined to it).
+std::pair<std::string, int> run_capturing(const std::string& command) {
+  std::FILE* p = ::popen((command + " 2>&1").c_str(), "r");
+  if (p == nullptr) throw Error("cannot run " + command + ": " + std::strerror(errno));
+  std::string out;
+  char buf[4096];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
+  const int status = ::pclose(p);
+  return {out, WIFEXITED(status) ? WEXITSTATUS(status) : 128};
+}
+
+/// The cluster's MaxArraySize (from `scontrol show config`); 0 when it cannot be asked.
+int cluster_max_array_size() {
+  const auto [out, code] = run_capturing("scontrol show config");
+  if (code != 0) return 0;
+  const auto at = out.find("MaxArraySize");
+  if (at == std::string::npos) return 0;
+  const auto eq = out.find('=', at);
+  if (eq == std::string::npos) return 0;
+  return std::atoi(out.c_str() + eq + 1);
+}
+
+/// What `--slurm` needs: the sbatch settings and how cells are packed into array tasks.
+struct SlurmSettings {
+  bool on = false, dry_run = false;
+  std::string partition, time, account, qos;
+  std::vector<std::string> sbatch_options;  // passed through (--sbatch-option=--mem=4G, repeatable)
+  int cpus_per_task = 0, max_parallel = 0, max_array_size = 0, cells_per_task = 1;
+};
+
+/// Writes DIR/slurm/STAMP/{sweep.toml, tasks.txt, job.sbatch} for the cells not finished yet and submits the
+/// job array (or, with --dry-run, says how). One array task runs one line of tasks.txt — a few cells, packed when
+/// the array would exceed the cluster's MaxArraySize — as `cosil sweep COPY --cells LIST` on its allocation:
+/// the same resume rules and result files as a local sweep, so that --status reads completion from the files.
+int submit_to_slurm(const Sweep& sweep, const fs::path& file, const fs::path& dir, const std::vector<const SweepCell*>& waiting,
+                    const SlurmSettings& slurm, int threads, double scale, const SweepContext& context) {
+  if (waiting.empty()) {
+    std::printf("sweep %s: every cell has finished; nothing to submit\n", sweep.name.c_str());
+    return 0;
+  }
+  const int cpus = slurm.cpus_per_task > 0 ? slurm.cpus_per_task : threads;
+  if (cpus % threads != 0)
+    throw Error("--cpus-per-task " + std::to_string(cpus) + " is not a multiple of --threads-per-run " + std::to_string(threads) +
+                " (each array task runs cpus-per-task / threads-per-run cells at a time)");
+  int max_array = slurm.max_array_size;
+  std::string max_array_source = "--max-array-size";
+  if (max_array == 0) {
+    max_array = cluster_max_array_size();
+    max_array_source = "the cluster's MaxArraySize (scontrol show config)";
+    if (max_array <= 0) {
+      max_array = 1001;
+      max_array_source = "Slurm's default MaxArraySize (scontrol could not say; --max-array-size sets it)";
+    }
+  }
+  const std::size_t n = waiting.size();
+  // array indices run from 0 to MaxArraySize - 1: pack as many cells per task as it takes to stay within that
+  const std::size_t per_task = std::max<std::size_t>(static_cast<std::size_t>(slurm.cells_per_task),
+                                                     (n + static_cast<std::size_t>(max_array) - 1) / static_cast<std::size_t>(max_array));
+  const std::size_t tasks = (n + per_task - 1) / per_task;
+  char stamp[32];
+  const std::time_t t = std::time(nullptr);
+  std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&t));
+  fs::path sub = fs::absolute(dir) / "slurm" / stamp;
+  for (int k = 2; fs::exists(sub); ++k) sub = fs::absolute(dir) / "slurm" / (std::string(stamp) + "-" + std::to_string(k));
+  fs::create_directories(sub);
+  fs::create_directories(fs::absolute(dir) / "logs");  // sbatch's --output folder must exist before the job starts
+  // the task's copy of the sweep file: what was submitted runs, even if the file is edited meanwhile
+  io::write_atomically(sub / "sweep.toml", io::read_all(file));
+  std::string lines;
+  for (std::size_t k = 0; k < tasks; ++k) {
+    std::vector<int> cells;
+    for (std::size_t i = k * per_task; i < std::min(n, (k + 1) * per_task); ++i) cells.push_back(waiting[i]->index);
+    lines += cell_list_text(cells) + "\n";
+  }
+  io::write_atomically(sub / "tasks.txt", std::vector<unsigned char>(lines.begin(), lines.end()));
+  const int jobs = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(cpus / threads), per_task));
+  char scale_buffer[64];  // the shortest text that reads back as the same double
+  const std::string scale_text(scale_buffer, std::to_chars(scale_buffer, scale_buffer + sizeof scale_buffer, scale).ptr);
+  std::string script = "#!/bin/bash\n# cosil sweep " + sweep.name + ": " + std::to_string(n) + " cells in " + std::to_string(tasks) +
+                       " array tasks of at most " + std::to_string(per_task) + " (written by cosil sweep --slurm)\n";
+  script += "#SBATCH --job-name=" + shell_quote("cosil-" + sweep.name) + "\n";
+  script += "#SBATCH --array=0-" + std::to_string(tasks - 1) + (slurm.max_parallel > 0 ? "%" + std::to_string(slurm.max_parallel) : "") + "\n";
+  script += "#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=" + std::to_string(cpus) + "\n";
+  script += "#SBATCH --output=" + (fs::absolute(dir) / "logs" / "slurm-%A_%a.out").string() + "\n";
+  if (!slurm.partition.empty()) script += "#SBATCH --partition=" + slurm.partition + "\n";
+  if (!slurm.time.empty()) script += "#SBATCH --time=" + slurm.time + "\n";
+  if (!slurm.account.empty()) script += "#SBATCH --account=" + slurm.account + "\n";
+  if (!slurm.qos.empty()) script += "#SBATCH --qos=" + slurm.qos + "\n";
+  for (const auto& o : slurm.sbatch_options) script += "#SBATCH " + o + "\n";
+  script +=
+      "set -euo pipefail\n"
+      "# this task's cells: line SLURM_ARRAY_TASK_ID + 1 of tasks.txt\n"
+      "cells=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " + shell_quote((sub / "tasks.txt").string()) + ")\n"
+      "[ -n \"$cells\" ] || { echo \"tasks.txt has no line for array task $SLURM_ARRAY_TASK_ID\" >&2; exit 2; }\n"
+      "# --no-pin: the cluster places the task on its CPUs (or does not: pinning here could put two tasks on one core)\n"
+      "exec " + shell_quote(context.program.string()) + " sweep " + shell_quote((sub / "sweep.toml").string()) + " --out " +
+      shell_quote(fs::absolute(dir).string()) + " --budget-scale " + scale_text + " --threads-per-run " + std::to_string(threads) +
+      " --jobs " + std::to_string(jobs) + " --no-pin --cells \"$cells\"\n";
+  const fs::path job = sub / "job.sbatch";
+  io::write_atomically(job, std::vector<unsigned char>(script.begin(), script.end()));
+  fs::permissions(job, fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec, fs::perm_options::add);
+  std::printf("sweep %s: %zu cells to run as %zu array tasks of at most %zu cell(s) (%s: %d), %d cpu(s) per task -> %s\n",
+              sweep.name.c_str(), n, tasks, per_task, max_array_source.c_str(), max_array, cpus, job.string().c_str());
+  const std::string command = "sbatch --parsable " + shell_quote(job.string());
+  if (slurm.dry_run) {
+    std::printf("not submitted (--dry-run); to submit: %s\n", command.c_str());
+    return 0;
+  }
+  const auto [out, code] = run_capturing(command);
+  if (code != 0) throw Error("sbatch refused the job array (exit status " + std::to_string(code) + "): " + out);
+  const std::string id = out.substr(0, out.find_first_not_of("0123456789"));
+  if (id.empty()) throw Error("sbatch answered without a job id: " + out);
+  io::write_atomically(sub / "job_id", std::vector<unsigned char>(id.begin(), id.end()));
+  std::printf("submitted job %s; follow it with: squeue -j %s; cosil sweep %s --out %s --status\n", id.c_str(), id.c_str(),
+              file.string().c_str(), dir.string().c_str());
+  std::fflush(stdout);
+  return 0;
+}
+
+std::atomic<int> sweep_signal{0};
+extern "C" void on_sweep_signal(int s) { sweep_signal.store(s); }
+
+}  // namespace
+
 int sweep_command(int argc, char** argv, const SweepContext& context) {
-  std::string file, out;
+  std::string file, out, cell_text;
   int jobs = 0, threads = 1;
   double scale = 1.0;
-  bool list = false, status = false;
+  bool list = false, status = false, pin = true;
+  SlurmSettings slurm;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     const auto value = [&]() -> std::string {
@@ -410,16 +585,32 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
         throw Error(a + " = '" + v + "': must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
       return x;
     };
+    const auto word = [&]() {  // an sbatch setting: one line of the script, no spaces
+      const std::string v = value();
+      if (v.empty() || std::any_of(v.begin(), v.end(), [](char c) { return std::isspace(static_cast<unsigned char>(c)) || std::iscntrl(static_cast<unsigned char>(c)); }))
+        throw Error(a + " = '" + v + "': must be one word (no spaces or control characters)");
+      slurm.on = true;
+      return v;
+    };
     if (a == "--help" || a == "-h") {
       std::printf(
-          "usage: cosil sweep FILE [--out DIR] [--jobs N] [--threads-per-run T] [--budget-scale S] [--list] [--status]\n"
+          "usage: cosil sweep FILE [--out DIR] [--jobs N] [--threads-per-run T] [--budget-scale S] [--cells LIST]\n"
+          "                        [--list] [--status] [--no-pin]\n"
+          "       cosil sweep FILE --slurm [--partition P] [--time T] [--account A] [--qos Q] [--cpus-per-task C]\n"
+          "                        [--max-parallel K] [--max-array-size M] [--cells-per-task N] [--sbatch-option OPT]...\n"
+          "                        [--dry-run]\n"
           "Expands the sweep file's grid (TOML: name, [budget] env_steps, [fixed] and [grid] options of cosil train)\n"
           "into cells and runs each as `cosil train` into DIR/CELL_ID (default DIR: runs/sweeps/NAME), N at a time\n"
-          "(default: cores / T), each pinned to its own T cores. Run it again after a stop or a crash: finished\n"
-          "cells are skipped, unfinished ones continue with --resume. A failed cell is reported with its log\n"
+          "(default: cores / T), each pinned to its own T cores (--no-pin: not). Run it again after a stop or a crash:\n"
+          "finished cells are skipped, unfinished ones continue with --resume. A failed cell is reported with its log\n"
           "(DIR/logs/CELL_ID.log) and does not stop the others. --list prints the cells and their commands;\n"
-          "--status counts finished, started, failed and waiting cells from the result files. --budget-scale\n"
-          "multiplies every cell's env_steps (a smaller machine). Then: cosil summarize DIR --markdown, cosil plot DIR.\n");
+          "--status counts finished, running, started, failed and waiting cells from the result files. --budget-scale\n"
+          "multiplies every cell's env_steps (a smaller machine). --cells 0-3,7 takes only those cells.\n"
+          "--slurm writes a job array over the unfinished cells to DIR/slurm/STAMP/job.sbatch and submits it with\n"
+          "sbatch: each array task runs its cells with this program (same resume rules, same files); cells are packed\n"
+          "several per task when the array would exceed MaxArraySize (from scontrol, or --max-array-size), or with\n"
+          "--cells-per-task; --max-parallel K runs at most K tasks at once; --dry-run writes the script only.\n"
+          "Then: cosil summarize DIR --markdown, cosil plot DIR --out FIG.png.\n");
       return 0;
     }
     if (a == "--out") out = value();
@@ -431,50 +622,103 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
       scale = std::strtod(v.c_str(), &end);
       if (v.empty() || *end != '\0' || !std::isfinite(scale) || scale <= 0 || scale > 100)
         throw Error("--budget-scale = '" + v + "': must be a number in (0, 100]");
-    } else if (a == "--list") list = true;
+    } else if (a == "--cells") cell_text = value();
+    else if (a == "--list") list = true;
     else if (a == "--status") status = true;
+    else if (a == "--no-pin") pin = false;
+    else if (a == "--slurm") slurm.on = true;
+    else if (a == "--dry-run") slurm.on = slurm.dry_run = true;
+    else if (a == "--partition") slurm.partition = word();
+    else if (a == "--time") slurm.time = word();
+    else if (a == "--account") slurm.account = word();
+    else if (a == "--qos") slurm.qos = word();
+    else if (a == "--sbatch-option") {
+      const std::string v = word();
+      if (v.rfind("--", 0) != 0) throw Error("--sbatch-option = '" + v + "': an sbatch option starts with -- (e.g. --mem=4G)");
+      for (const char* owned : {"--array", "--output", "--cpus-per-task", "--ntasks", "--job-name"})
+        if (v.rfind(owned, 0) == 0) throw Error("--sbatch-option = '" + v + "': cosil sweep sets " + owned + " itself");
+      slurm.sbatch_options.push_back(v);
+    } else if (a == "--cpus-per-task") slurm.on = true, slurm.cpus_per_task = integer(value(), 1, 4096);
+    else if (a == "--max-parallel") slurm.on = true, slurm.max_parallel = integer(value(), 1, 1000000);
+    else if (a == "--max-array-size") slurm.on = true, slurm.max_array_size = integer(value(), 1, 100000000);
+    else if (a == "--cells-per-task") slurm.on = true, slurm.cells_per_task = integer(value(), 1, 1000000);
     else if (a.rfind("--", 0) == 0) throw Error("unknown option " + a + " (see cosil sweep --help)");
     else if (file.empty()) file = a;
     else throw Error("one sweep file at a time ('" + file + "' and '" + a + "')");
   }
   if (file.empty()) throw Error("cosil sweep needs a sweep file (see cosil sweep --help)");
+  if (slurm.on && (list || status)) throw Error("--slurm submits the sweep; --list and --status are separate commands");
+  if (slurm.on && !cell_text.empty()) throw Error("--slurm submits every unfinished cell; --cells is what each array task runs");
+  if (slurm.on && jobs != 0) throw Error("--slurm: each array task runs --cpus-per-task / --threads-per-run cells at a time, not --jobs");
   const Sweep sweep = Sweep::read(file, context, scale);
   const fs::path dir = out.empty() ? fs::path("runs") / "sweeps" / sweep.name : fs::path(out);
+  std::vector<const SweepCell*> selected;
+  if (cell_text.empty())
+    for (const auto& c : sweep.cells) selected.push_back(&c);
+  else
+    for (const int i : parse_cell_list(cell_text, sweep.cells.size())) selected.push_back(&sweep.cells[static_cast<std::size_t>(i)]);
+  const std::string of_sweep = cell_text.empty() ? "" : " (cells " + cell_text + " of " + std::to_string(sweep.cells.size()) + ")";
   if (list) {
-    for (const auto& c : sweep.cells)
-      std::printf("%4d  %-40s %s\n", c.index, c.id.c_str(), shell_line(context.program, train_arguments(c, dir / c.id, threads, false)).c_str());
+    for (const SweepCell* c : selected)
+      std::printf("%4d  %-40s %s\n", c->index, c->id.c_str(), shell_line(context.program, train_arguments(*c, dir / c->id, threads, false)).c_str());
     return 0;
   }
-  int done = 0, started = 0, failed = 0;
+  int done = 0, started = 0, failed = 0, running = 0;
   std::vector<const SweepCell*> waiting;  // the cells not finished yet, in sweep order
-  for (const auto& c : sweep.cells) {
-    const fs::path d = dir / c.id;
+  std::vector<std::string> notes;         // --status: the failed and running cells
+  for (const SweepCell* c : selected) {
+    const fs::path d = dir / c->id;
     if (finished(d)) {
       ++done;
       continue;
     }
-    if (fs::exists(dir / "logs" / (c.id + ".failed"))) ++failed;
-    else if (resumable(d)) ++started;
-    waiting.push_back(&c);
+    if (const std::string who = RunFolderLock::holder(d); !who.empty()) {
+      ++running;
+      notes.push_back("  running: " + c->id + " (" + who + ")");
+    } else if (fs::exists(dir / "logs" / (c->id + ".failed"))) {
+      ++failed;
+      notes.push_back("  failed: " + c->id + " (log " + (dir / "logs" / (c->id + ".log")).string() + ")");
+    } else if (resumable(d)) ++started;
+    waiting.push_back(c);
   }
   if (status) {
-    std::printf("sweep %s (%s): %zu cells: %d finished, %d started (will resume), %d failed, %zu waiting\n", sweep.name.c_str(),
-                dir.string().c_str(), sweep.cells.size(), done, started, failed, waiting.size() - static_cast<std::size_t>(started + failed));
-    for (const SweepCell* c : waiting)
-      if (fs::exists(dir / "logs" / (c->id + ".failed"))) std::printf("  failed: %s (log %s)\n", c->id.c_str(), (dir / "logs" / (c->id + ".log")).string().c_str());
+    std::printf("sweep %s (%s)%s: %zu cells: %d finished, %d running, %d started (will resume), %d failed, %zu waiting\n",
+                sweep.name.c_str(), dir.string().c_str(), of_sweep.c_str(), selected.size(), done, running, started, failed,
+                waiting.size() - static_cast<std::size_t>(running + started + failed));
+    for (const auto& n : notes) std::printf("%s\n", n.c_str());
     return 0;
   }
-  // the pool: N runs of T threads, each pinned to its own cores
-  const long cores = ::sysconf(_SC_NPROCESSORS_ONLN);
+  if (slurm.on) return submit_to_slurm(sweep, file, dir, waiting, slurm, threads, scale, context);
+  // the pool: N runs of T threads, each pinned to its own cores among those this process may use
+  std::vector<int> cpus;
+  {
+    cpu_set_t allowed;
+    CPU_ZERO(&allowed);
+    if (::sched_getaffinity(0, sizeof allowed, &allowed) == 0)
+      for (int c = 0; c < CPU_SETSIZE; ++c)
+        if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
+    if (cpus.empty())
+      for (long c = 0; c < ::sysconf(_SC_NPROCESSORS_ONLN); ++c) cpus.push_back(static_cast<int>(c));
+  }
+  const long cores = static_cast<long>(cpus.size());
   if (jobs == 0) jobs = std::max(1, static_cast<int>(cores / threads));
-  if (static_cast<long>(jobs) * threads > cores)
+  if (pin && static_cast<long>(jobs) * threads > cores)
     throw Error("--jobs " + std::to_string(jobs) + " x --threads-per-run " + std::to_string(threads) + " needs " +
-                std::to_string(jobs * threads) + " cores; this machine has " + std::to_string(cores) + " (runs never share a core)");
+                std::to_string(jobs * threads) + " cores; this process may use " + std::to_string(cores) +
+                " (runs never share a core; --no-pin leaves the placement to the system)");
   fs::create_directories(dir / "logs");
-  std::printf("sweep %s: %zu cells, %d finished, %zu to run (%d to resume); %d at a time x %d thread(s) -> %s\n", sweep.name.c_str(),
-              sweep.cells.size(), done, waiting.size(), started, jobs, threads, dir.string().c_str());
+  std::printf("sweep %s%s: %zu cells, %d finished, %zu to run (%d to resume); %d at a time x %d thread(s) -> %s\n", sweep.name.c_str(),
+              of_sweep.c_str(), selected.size(), done, waiting.size(), started, jobs, threads, dir.string().c_str());
   std::fflush(stdout);
-  auto previous = std::signal(SIGINT, on_sweep_sigint);
+  // SIGINT (Ctrl-C) and SIGTERM (kill, Slurm's time limit, scancel) stop the sweep: it starts nothing more and
+  // passes the signal on as a Ctrl-C to its runs, which checkpoint and stop. No SA_RESTART: waitpid must return.
+  sweep_signal.store(0);
+  struct sigaction action {}, previous_int{}, previous_term{};
+  action.sa_handler = on_sweep_signal;
+  sigemptyset(&action.sa_mask);
+  ::sigaction(SIGINT, &action, &previous_int);
+  ::sigaction(SIGTERM, &action, &previous_term);
+  const auto interrupted = [] { return sweep_signal.load() != 0; };
   struct Slot {
     pid_t pid = 0;
     const SweepCell* cell = nullptr;
@@ -482,7 +726,8 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
   };
   std::vector<Slot> slots(static_cast<std::size_t>(jobs));
   std::size_t next = 0;
-  int ran = 0, failures = 0, running = 0;
+  int ran = 0, failures = 0, live = 0;
+  bool passed_on = false;
   double seconds_per_cell = 0;
   const auto launch = [&](std::size_t s) {
     const SweepCell& c = *waiting[next++];
@@ -498,10 +743,14 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
       // again resumes them (instead of finding their folders locked by orphans)
       ::prctl(PR_SET_PDEATHSIG, SIGINT);
       if (::getppid() == 1) ::_exit(130);  // the sweep died before prctl took effect
-      cpu_set_t set;
-      CPU_ZERO(&set);
-      for (int t = 0; t < threads; ++t) CPU_SET(static_cast<int>((s * static_cast<std::size_t>(threads) + static_cast<std::size_t>(t)) % static_cast<std::size_t>(cores)), &set);
-      ::sched_setaffinity(0, sizeof set, &set);
+      ::signal(SIGINT, SIG_DFL);
+      ::signal(SIGTERM, SIG_DFL);
+      if (pin) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        for (int t = 0; t < threads; ++t) CPU_SET(cpus[(s * static_cast<std::size_t>(threads) + static_cast<std::size_t>(t)) % cpus.size()], &set);
+        ::sched_setaffinity(0, sizeof set, &set);
+      }
       const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
       if (fd >= 0) {
         ::dup2(fd, 1);
@@ -516,33 +765,38 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
       ::_exit(127);
     }
     slots[s] = {pid, &c, std::chrono::steady_clock::now()};
-    ++running;
+    ++live;
     std::printf("  start  %s%s\n", c.id.c_str(), resume ? " (resumed)" : "");
     std::fflush(stdout);
   };
   for (std::size_t s = 0; s < slots.size() && next < waiting.size(); ++s) launch(s);
-  while (running > 0) {
-    int status = 0;
-    const pid_t pid = ::waitpid(-1, &status, 0);
+  while (live > 0) {
+    if (interrupted() && !passed_on) {  // a Ctrl-C from a terminal reached the runs already; a kill did not
+      for (const Slot& s : slots)
+        if (s.pid > 0) ::kill(s.pid, SIGINT);
+      passed_on = true;
+    }
+    int wstatus = 0;
+    const pid_t pid = ::waitpid(-1, &wstatus, 0);
     if (pid < 0) {
       if (errno == EINTR) continue;
       break;
     }
     const auto it = std::find_if(slots.begin(), slots.end(), [&](const Slot& s) { return s.pid == pid; });
     if (it == slots.end()) continue;
-    --running;
+    --live;
     const SweepCell& c = *it->cell;
     const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - it->start).count();
-    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    const int code = WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : 128 + WTERMSIG(wstatus);
     it->pid = 0;
     if (code == 0 && finished(dir / c.id)) {
       ++ran;
       seconds_per_cell += (took - seconds_per_cell) / ran;
-      const std::size_t left = waiting.size() - next + static_cast<std::size_t>(running);
+      const std::size_t left = waiting.size() - next + static_cast<std::size_t>(live);
       std::printf("  done   %s (%s) — %d/%zu finished, %d running, %d failed, ETA %s\n", c.id.c_str(), duration(took).c_str(),
-                  done + ran, sweep.cells.size(), running, failures,
+                  done + ran, selected.size(), live, failures,
                   duration(seconds_per_cell * static_cast<double>(left) / jobs).c_str());
-    } else if (code == 130 || sweep_interrupted.load()) {
+    } else if (code == 130 || interrupted()) {
       std::printf("  interrupted %s (its checkpoint is kept)\n", c.id.c_str());
     } else {
       ++failures;
@@ -552,16 +806,18 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
                   tail_of(dir / "logs" / (c.id + ".log"), 5).c_str());
     }
     std::fflush(stdout);
-    if (!sweep_interrupted.load() && next < waiting.size()) launch(static_cast<std::size_t>(it - slots.begin()));
+    if (!interrupted() && next < waiting.size()) launch(static_cast<std::size_t>(it - slots.begin()));
   }
-  std::signal(SIGINT, previous);
-  if (sweep_interrupted.load()) {
-    std::printf("sweep %s interrupted: %d finished; run the same command again to go on (unfinished cells resume)\n",
-                sweep.name.c_str(), done + ran);
+  ::sigaction(SIGINT, &previous_int, nullptr);
+  ::sigaction(SIGTERM, &previous_term, nullptr);
+  if (interrupted()) {
+    std::printf("sweep %s%s interrupted: %d finished; run the same command again to go on (unfinished cells resume)\n",
+                sweep.name.c_str(), of_sweep.c_str(), done + ran);
     return 130;
   }
-  std::printf("sweep %s: %d/%zu cells finished, %d failed -> %s (cosil summarize %s --markdown; cosil plot %s --out FIG.png)\n",
-              sweep.name.c_str(), done + ran, sweep.cells.size(), failures, dir.string().c_str(), dir.string().c_str(), dir.string().c_str());
+  std::printf("sweep %s%s: %d/%zu cells finished, %d failed -> %s (cosil summarize %s --markdown; cosil plot %s --out FIG.png)\n",
+              sweep.name.c_str(), of_sweep.c_str(), done + ran, selected.size(), failures, dir.string().c_str(), dir.string().c_str(),
+              dir.string().c_str());
   return failures > 0 ? 1 : 0;
 }
 

@@ -2,7 +2,9 @@
 // `cosil train` options; the sweep expands it into cells with stable ids, runs them on a local pool (one process
 // per cell, pinned to its own cores) and can be stopped and run again: a finished cell is skipped, an unfinished one
 // continues with `cosil train --resume` (bit for bit), one that never checkpointed starts again. Its results are
-// one run folder per cell in the sweep's folder, which `cosil summarize` and `cosil plot` read.
+// one run folder per cell in the sweep's folder, which `cosil summarize` and `cosil plot` read. On a cluster,
+// `--slurm` submits the unfinished cells as one Slurm job array whose tasks run their cells with this same code
+// (`cosil sweep COPY --cells LIST`), packed several per task when the array would exceed MaxArraySize.
 //
 //   name = "car-flag-short"        # the sweep's folder: runs/sweeps/NAME (default: the file's name)
 //   [budget]
@@ -51,7 +53,8 @@ struct Sweep {
   static Sweep read(const std::filesystem::path& file, const SweepContext& context, double budget_scale);
 };
 
-/// cosil sweep FILE [--out DIR] [--jobs N] [--threads-per-run T] [--budget-scale S] [--list] [--status]
+/// cosil sweep FILE [--out DIR] [--jobs N] [--threads-per-run T] [--budget-scale S] [--cells LIST] [--list] [--status]
+///                  [--no-pin] [--slurm [--partition P --time T --cpus-per-task C --max-parallel K ...] [--dry-run]]
 int sweep_command(int argc, char** argv, const SweepContext& context);
 
 }  // namespace cosil::app

@@ -57,7 +57,7 @@ kill -STOP "$sweep_pid"
 kill -9 $(pgrep -P "$sweep_pid") "$sweep_pid" 2>/dev/null || true
 wait "$sweep_pid" 2>/dev/null || true
 "$cosil" sweep "$dir/tiny.toml" --out "$dir/b" --status > "$dir/status.log"
-grep -q "1 finished, 1 started" "$dir/status.log" || fail "--status after the kill: $(cat "$dir/status.log")"
+grep -q "1 finished, 0 running, 1 started (will resume)" "$dir/status.log" || fail "--status after the kill: $(cat "$dir/status.log")"
 "$cosil" sweep "$dir/tiny.toml" --out "$dir/b" --jobs 1 > "$dir/b2.log" || fail "the sweep does not continue: $(cat "$dir/b2.log")"
 grep -q "start  cosil_seed-1 (resumed)" "$dir/b2.log" || fail "the unfinished cell was not resumed: $(cat "$dir/b2.log")"
 grep -q "start  cosil_seed-0" "$dir/b2.log" && fail "a finished cell was run again"
@@ -85,6 +85,48 @@ grep -q "supports continuous actions only" "$dir/c.log" || fail "the failed cell
 grep -q '"interrupted": false' "$dir/c/cosil/summary.json" || fail "the other cell did not finish"
 grep -q "1 failed" <<< "$("$cosil" sweep "$dir/fails.toml" --out "$dir/c" --status)" || fail "--status does not count the failure"
 ok "a failing cell is reported with its log, the others finish, --status counts it"
+# --cells takes a subset: listed, counted and run alone
+grep -q "^   1  cosil_seed-1 .*^   3  sac_seed-1" <<< "$("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --list --cells 1,3 | tr '\n' '^')" \
+  || fail "--list --cells 1,3: $("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --list --cells 1,3)"
+[ "$("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --list --cells 0-2,1 | wc -l)" = 3 ] || fail "--cells 0-2,1 is not 3 cells"
+grep -q "(cells 2-3 of 4): 2 cells: 2 finished" <<< "$("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --status --cells 2-3)" || fail "--status --cells"
+"$cosil" sweep "$dir/tiny.toml" --out "$dir/d" --cells 2 --jobs 1 > "$dir/d.log" || fail "--cells 2: $(cat "$dir/d.log")"
+[ -e "$dir/d/sac_seed-0/summary.json" ] && [ ! -e "$dir/d/cosil_seed-0" ] || fail "--cells 2 ran other cells: $(ls "$dir/d")"
+cmp -s "$dir/a/sac_seed-0/policy.cosil" "$dir/d/sac_seed-0/policy.cosil" || fail "a cell run alone differs from the same cell in the whole sweep"
+for bad in "4:cell 4 does not exist (the sweep has cells 0 to 3)" "2-1:the range 2-1 is empty" "x:'x' is not a cell index" "1,,2:'' is not a cell index"; do
+  if msg=$("$cosil" sweep "$dir/tiny.toml" --list --cells "${bad%%:*}" 2>&1); then fail "--cells ${bad%%:*} accepted"; fi
+  grep -qF -- "${bad#*:}" <<< "$msg" || fail "--cells ${bad%%:*}: $msg"
+done
+ok "--cells 1,3 / 0-2 / 2 take those cells (a cell run alone gives the same files); bad lists refused naming the value"
+# --slurm --dry-run: the job array for a grid larger than MaxArraySize is packed (no cluster needed to write it)
+{
+  printf 'name = "big"\n[budget]\nenv_steps = 1000\n[fixed]\ndomain = "car-flag"\n[grid]\n'
+  printf 'method = ["cosil", "sac", "td3", "dagger", "bc+sac", "bc2sac", "adv-off"]\n'
+  printf 'target_divergence = [%s]\n' "$(seq -s ', ' 0.5 0.1 1.5)"
+  printf 'seed = [%s]\n' "$(seq -s ', ' 0 33)"
+} > "$dir/big.toml"
+n=$("$cosil" sweep "$dir/big.toml" --list --out "$dir/big" | wc -l)
+[ "$n" = 2618 ] || fail "the big grid has $n cells, not 7 x 11 x 34 = 2618"
+out=$("$cosil" sweep "$dir/big.toml" --out "$dir/big" --slurm --dry-run --max-array-size 1001 --time 2:00:00 --partition short \
+      --cpus-per-task 2 --threads-per-run 1 --max-parallel 64 --sbatch-option --mem=2G) || fail "--dry-run: $out"
+grep -q "2618 cells to run as 873 array tasks of at most 3 cell(s) (--max-array-size: 1001), 2 cpu(s) per task" <<< "$out" || fail "packing: $out"
+grep -q "not submitted (--dry-run); to submit: sbatch --parsable" <<< "$out" || fail "--dry-run says how to submit: $out"
+job=$(ls "$dir"/big/slurm/*/job.sbatch)
+for line in "#SBATCH --array=0-872%64" "#SBATCH --cpus-per-task=2" "#SBATCH --time=2:00:00" "#SBATCH --partition=short" "#SBATCH --mem=2G" \
+            "#SBATCH --output=$(realpath "$dir")/big/logs/slurm-%A_%a.out"; do
+  grep -qxF -- "$line" "$job" || fail "the job script lacks '$line': $(cat "$job")"
+done
+grep -q -- "--jobs 2 --no-pin --cells \"\$cells\"" "$job" || fail "each task runs its cells 2 at a time, unpinned: $(tail -1 "$job")"
+tasks=$(dirname "$job")/tasks.txt
+[ "$(wc -l < "$tasks")" = 873 ] && [ "$(head -1 "$tasks")" = 0-2 ] && [ "$(tail -1 "$tasks")" = 2616-2617 ] || fail "tasks.txt: $(head -2 "$tasks") ... $(tail -1 "$tasks")"
+cmp -s "$dir/big.toml" "$(dirname "$job")/sweep.toml" || fail "the job's copy of the sweep file"
+bash -n "$job" || fail "the job script is not valid bash"
+[ -d "$dir/big/logs" ] || fail "the log folder must exist before sbatch runs (Slurm writes the output there)"
+if msg=$("$cosil" sweep "$dir/big.toml" --out "$dir/big" --slurm --dry-run --cpus-per-task 3 --threads-per-run 2 2>&1); then fail "3 cpus for 2-thread runs accepted"; fi
+grep -q "is not a multiple of --threads-per-run 2" <<< "$msg" || fail "$msg"
+if msg=$("$cosil" sweep "$dir/big.toml" --out "$dir/big" --slurm --partition "a b" 2>&1); then fail "a partition with a space accepted"; fi
+grep -q "must be one word" <<< "$msg" || fail "$msg"
+ok "--slurm --dry-run: 2,618 cells packed 3 per task into an array of 873 (< MaxArraySize 1001), the script's settings, its cells"
 # bad sweep files: the file, the line and the key
 expect_refusal() {  # expect_refusal TEXT FILE_CONTENT
   printf '%s\n' "$2" > "$dir/bad.toml"
@@ -109,7 +151,8 @@ expect_refusal "bad.toml:1: escapes" $'name = "a\\tb"\n[grid]\nseed = [0]'
 expect_refusal "bad.toml:2: a byte 195: sweep files are ASCII" $'[grid]\nseed = [0] # \xc3\xa9t\xc3\xa9'
 # the paper's experiments: each file expands; the cell counts of experiments/README.md
 declare -A cells=([main-car-flag]=32 [main-bumps-1d]=32 [main-bumps-2d]=32 [main-lunarlander-p]=32 [main-lunarlander-v]=32
-                  [main-minigrid-memory]=28 [minigrid-crossing]=12 [car-flag-alpha]=28 [car-flag-dbar]=28)
+                  [main-minigrid-memory]=28 [minigrid-crossing]=12 [car-flag-alpha]=28 [car-flag-dbar]=28
+                  [bumps-2d-penalty]=12)
 for f in "$experiments"/*.toml; do
   name=$(basename "$f" .toml)
   if ! out=$("$cosil" sweep "$f" --list --out "$dir/x" 2>&1); then
