@@ -606,10 +606,11 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
           "(DIR/logs/CELL_ID.log) and does not stop the others. --list prints the cells and their commands;\n"
           "--status counts finished, running, started, failed and waiting cells from the result files. --budget-scale\n"
           "multiplies every cell's env_steps (a smaller machine). --cells 0-3,7 takes only those cells.\n"
-          "--slurm writes a job array over the unfinished cells to DIR/slurm/STAMP/job.sbatch and submits it with\n"
-          "sbatch: each array task runs its cells with this program (same resume rules, same files); cells are packed\n"
-          "several per task when the array would exceed MaxArraySize (from scontrol, or --max-array-size), or with\n"
-          "--cells-per-task; --max-parallel K runs at most K tasks at once; --dry-run writes the script only.\n"
+          "--slurm writes a job array over the unfinished cells (of --cells, if given) to DIR/slurm/STAMP/job.sbatch\n"
+          "and submits it with sbatch: each array task runs its cells with this program (same resume rules, same\n"
+          "files); cells are packed several per task when the array would exceed MaxArraySize (from scontrol, or\n"
+          "--max-array-size), or with --cells-per-task; --max-parallel K runs at most K tasks at once; --dry-run\n"
+          "writes the script only.\n"
           "Then: cosil summarize DIR --markdown, cosil plot DIR --out FIG.png.\n");
       return 0;
     }
@@ -648,7 +649,6 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
   }
   if (file.empty()) throw Error("cosil sweep needs a sweep file (see cosil sweep --help)");
   if (slurm.on && (list || status)) throw Error("--slurm submits the sweep; --list and --status are separate commands");
-  if (slurm.on && !cell_text.empty()) throw Error("--slurm submits every unfinished cell; --cells is what each array task runs");
   if (slurm.on && jobs != 0) throw Error("--slurm: each array task runs --cpus-per-task / --threads-per-run cells at a time, not --jobs");
   const Sweep sweep = Sweep::read(file, context, scale);
   const fs::path dir = out.empty() ? fs::path("runs") / "sweeps" / sweep.name : fs::path(out);

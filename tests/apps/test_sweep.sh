@@ -126,6 +126,9 @@ if msg=$("$cosil" sweep "$dir/big.toml" --out "$dir/big" --slurm --dry-run --cpu
 grep -q "is not a multiple of --threads-per-run 2" <<< "$msg" || fail "$msg"
 if msg=$("$cosil" sweep "$dir/big.toml" --out "$dir/big" --slurm --partition "a b" 2>&1); then fail "a partition with a space accepted"; fi
 grep -q "must be one word" <<< "$msg" || fail "$msg"
+out=$("$cosil" sweep "$dir/big.toml" --out "$dir/big-part" --slurm --dry-run --cells 10-15 --max-array-size 4) || fail "--cells with --slurm: $out"
+grep -q "6 cells to run as 3 array tasks of at most 2 cell(s)" <<< "$out" || fail "--slurm --cells 10-15: $out"
+[ "$(tr '\n' ' ' < "$(dirname "$(ls "$dir"/big-part/slurm/*/job.sbatch)")/tasks.txt")" = "10-11 12-13 14-15 " ] || fail "tasks.txt of --cells 10-15"
 ok "--slurm --dry-run: 2,618 cells packed 3 per task into an array of 873 (< MaxArraySize 1001), the script's settings, its cells"
 # bad sweep files: the file, the line and the key
 expect_refusal() {  # expect_refusal TEXT FILE_CONTENT
