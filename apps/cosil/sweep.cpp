@@ -472,7 +472,7 @@ struct SlurmSettings {
   int cpus_per_task = 0, max_parallel = 0, max_array_size = 0, cells_per_task = 1;
 };
 
-/// Writes DIR/slurm/STAMP/{sweep.toml, tasks.txt, job.sbatch} for the cells not finished yet and submits the
+/// Writes DIR/slurm/STAMP/{a copy of the sweep file, tasks.txt, job.sbatch} for the cells not finished yet and submits the
 /// job array (or, with --dry-run, says how). One array task runs one line of tasks.txt — a few cells, packed when
 /// the array would exceed the cluster's MaxArraySize — as `cosil sweep COPY --cells LIST` on its allocation:
 /// the same resume rules and result files as a local sweep, so that --status reads completion from the files.
@@ -508,8 +508,10 @@ int submit_to_slurm(const Sweep& sweep, const fs::path& file, const fs::path& di
   for (int k = 2; fs::exists(sub); ++k) sub = fs::absolute(dir) / "slurm" / (std::string(stamp) + "-" + std::to_string(k));
   fs::create_directories(sub);
   fs::create_directories(fs::absolute(dir) / "logs");  // sbatch's --output folder must exist before the job starts
-  // the task's copy of the sweep file: what was submitted runs, even if the file is edited meanwhile
-  io::write_atomically(sub / "sweep.toml", io::read_all(file));
+  // the task's copy of the sweep file (same name: a file without `name` names its sweep by it): what was submitted
+  // runs, even if the file is edited meanwhile
+  const fs::path copy = sub / file.filename();
+  io::write_atomically(copy, io::read_all(file));
   std::string lines;
   for (std::size_t k = 0; k < tasks; ++k) {
     std::vector<int> cells;
@@ -537,7 +539,7 @@ int submit_to_slurm(const Sweep& sweep, const fs::path& file, const fs::path& di
       "cells=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " + shell_quote((sub / "tasks.txt").string()) + ")\n"
       "[ -n \"$cells\" ] || { echo \"tasks.txt has no line for array task $SLURM_ARRAY_TASK_ID\" >&2; exit 2; }\n"
       "# --no-pin: the cluster places the task on its CPUs (or does not: pinning here could put two tasks on one core)\n"
-      "exec " + shell_quote(context.program.string()) + " sweep " + shell_quote((sub / "sweep.toml").string()) + " --out " +
+      "exec " + shell_quote(context.program.string()) + " sweep " + shell_quote(copy.string()) + " --out " +
       shell_quote(fs::absolute(dir).string()) + " --budget-scale " + scale_text + " --threads-per-run " + std::to_string(threads) +
       " --jobs " + std::to_string(jobs) + " --no-pin --cells \"$cells\"\n";
   const fs::path job = sub / "job.sbatch";

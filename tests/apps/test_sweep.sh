@@ -119,7 +119,7 @@ done
 grep -q -- "--jobs 2 --no-pin --cells \"\$cells\"" "$job" || fail "each task runs its cells 2 at a time, unpinned: $(tail -1 "$job")"
 tasks=$(dirname "$job")/tasks.txt
 [ "$(wc -l < "$tasks")" = 873 ] && [ "$(head -1 "$tasks")" = 0-2 ] && [ "$(tail -1 "$tasks")" = 2616-2617 ] || fail "tasks.txt: $(head -2 "$tasks") ... $(tail -1 "$tasks")"
-cmp -s "$dir/big.toml" "$(dirname "$job")/sweep.toml" || fail "the job's copy of the sweep file"
+cmp -s "$dir/big.toml" "$(dirname "$job")/big.toml" || fail "the job's copy of the sweep file"
 bash -n "$job" || fail "the job script is not valid bash"
 [ -d "$dir/big/logs" ] || fail "the log folder must exist before sbatch runs (Slurm writes the output there)"
 if msg=$("$cosil" sweep "$dir/big.toml" --out "$dir/big" --slurm --dry-run --cpus-per-task 3 --threads-per-run 2 2>&1); then fail "3 cpus for 2-thread runs accepted"; fi
