@@ -4,6 +4,8 @@
 #   bench/run_side_by_side.sh            every table of docs/performance.md
 #   bench/run_side_by_side.sh methods    only the TD3 / DAgger rows, with the COSIL Car-Flag rows as this session's baseline
 #   bench/run_side_by_side.sh hybrids    only the BC+SAC / BC2SAC / ADV-Off rows, with SAC and COSIL as the baseline
+#   bench/run_side_by_side.sh advisor    ADV-Off against BC+SAC (the same update without the auxiliary head), six
+#                                        alternations of 20 updates each, Bumps-1D and Car-Flag, full length, 1 thread
 cd "$(dirname "$0")/.."
 B=./build/bench/bench/cosil-bench
 T=${TORCH_BENCH:-../shared/bench}
@@ -32,6 +34,12 @@ hybrids() {  # BC+SAC, BC2SAC (BC phase), ADV-Off beside bench/torch_method_upda
     done
   done; done; done
 }
+advisor() {  # what the auxiliary head costs: the two methods alternate, so that drifts of the VM hit both alike
+  for case in bumps-1d car-flag; do for rep in 1 2 3 4 5 6; do for m in bc+sac adv-off; do
+    $B update --method $m --case $case --lengths full --threads 1 --warmup 3 --iters 20
+  done; done; done
+}
+if [ "${1:-all}" = advisor ]; then advisor; exit 0; fi
 if [ "${1:-all}" = methods ]; then methods; exit 0; fi
 if [ "${1:-all}" = hybrids ]; then hybrids; exit 0; fi
 for mem in lstm gru; do for len in full mix; do for th in 1 2; do
