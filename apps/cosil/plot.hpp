@@ -15,10 +15,10 @@
 #include <optional>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
 #include <vector>
 
 #include "runs.hpp"
+#include "shell.hpp"
 
 namespace cosil::app {
 
@@ -124,16 +124,10 @@ inline int write_figure(const std::vector<Group>& groups, const std::vector<Metr
   io::write_atomically(script, text(gp.str()));
   // gnuplot runs in the figure's folder, so that the script names its files relatively (it can be moved with them)
   const fs::path folder = figure.has_parent_path() ? figure.parent_path() : fs::path(".");
-  const std::string command = "cd " + detail::gnuplot_quoted(folder.string()) + " && gnuplot " +
-                              detail::gnuplot_quoted(script.filename().string()) + " 2>&1";
-  std::FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) throw Error("cannot run gnuplot");
-  std::string output;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, pipe) != nullptr) output += buf;
-  const int status = ::pclose(pipe);
+  const auto [output, status] =
+      run_capturing("cd " + shell_quote(folder.string()) + " && gnuplot " + shell_quote(script.filename().string()));
   if (status != 0 || !fs::exists(figure)) {
-    if (output.find("not found") != std::string::npos || WEXITSTATUS(status) == 127)
+    if (output.find("not found") != std::string::npos || status == 127)
       throw Error("cosil plot needs gnuplot: apt-get install gnuplot-nox (the data and script are in " + data.string() + ", " +
                   script.string() + ")");
     throw Error("gnuplot failed on " + script.string() + ": " + output);

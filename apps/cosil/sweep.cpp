@@ -24,6 +24,7 @@
 #include "cosil/core/error.hpp"
 #include "cosil/core/io.hpp"
 #include "cosil/train/run_folder.hpp"
+#include "shell.hpp"
 
 namespace cosil::app {
 namespace fs = std::filesystem;
@@ -394,13 +395,6 @@ std::string shell_line(const fs::path& program, const std::vector<std::string>& 
 
 namespace {
 
-/// A word for a shell script: single-quoted ('\'' for a quote inside).
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
 /// "3,7,9-12" → the cell indices it names (sorted, each once); every index must be a cell of the sweep.
 std::vector<int> parse_cell_list(const std::string& text, std::size_t cells) {
   std::set<int> chosen;
@@ -440,17 +434,6 @@ std::string cell_list_text(const std::vector<int>& cells) {
     i = j + 1;
   }
   return t;
-}
-
-/// The command's standard output and exit status (stderr joined to it).
-std::pair<std::string, int> run_capturing(const std::string& command) {
-  std::FILE* p = ::popen((command + " 2>&1").c_str(), "r");
-  if (p == nullptr) throw Error("cannot run " + command + ": " + std::strerror(errno));
-  std::string out;
-  char buf[4096];
-  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
-  const int status = ::pclose(p);
-  return {out, WIFEXITED(status) ? WEXITSTATUS(status) : 128};
 }
 
 /// The cluster's MaxArraySize (from `scontrol show config`); 0 when it cannot be asked.

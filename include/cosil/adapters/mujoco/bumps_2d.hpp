@@ -46,6 +46,8 @@ class Bumps2D {
     std::array<float, 7> normalised() const {
       return {x_g / 3.0f, y_g / 3.0f, theta / 4.0f, x_b1 / 3.0f, y_b1 / 3.0f, x_b2 / 3.0f, y_b2 / 3.0f};
     }
+    bool on_large_bump() const { return x_g == x_b1 && y_g == y_b1; }
+    bool on_small_bump() const { return x_g == x_b2 && y_g == y_b2; }
     /// What an asymmetric critic reads: the normalised vector and the two touched flags.
     std::array<float, 9> features() const {
       const auto n = normalised();
@@ -153,7 +155,7 @@ class Bumps2D {
     double reward = 0.0;
     if (action == Stay) {
       s_.theta = read_theta();  // the simulation does not advance
-      if (on_bump1() && s_.touched1 && s_.touched2) reward = 1.0;
+      if (s_.on_large_bump() && s_.touched1 && s_.touched2) reward = 1.0;
     } else {
       const bool along_x = action == Left || action == Right;
       const int dir = (action == Right || action == Forward) ? +1 : -1;
@@ -162,8 +164,8 @@ class Bumps2D {
         coordinate += dir;
         move(along_x, dir, cell * coordinate);
         s_.theta = read_theta();
-        s_.touched1 = s_.touched1 || on_bump1();  // logical, not from contact
-        s_.touched2 = s_.touched2 || on_bump2();
+        s_.touched1 = s_.touched1 || s_.on_large_bump();  // logical, not from contact
+        s_.touched2 = s_.touched2 || s_.on_small_bump();
       }
     }
     Step<Observation> st;
@@ -195,8 +197,6 @@ class Bumps2D {
 
  private:
   static int square(int v) { return v * v; }
-  bool on_bump1() const { return s_.x_g == s_.x_b1 && s_.y_g == s_.y_b1; }
-  bool on_bump2() const { return s_.x_g == s_.x_b2 && s_.y_g == s_.y_b2; }
 
   void move(bool along_x, int dir, double target) {
     mjData* d = data_.get();

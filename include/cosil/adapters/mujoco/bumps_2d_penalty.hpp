@@ -55,7 +55,7 @@ class Bumps2DPenalty {
     st.success = inner.success;
     if (action == Bumps2D::Stay) {
       ++stays_;
-      if (s.x_g == s.x_b1 && s.y_g == s.y_b1 && !(s.touched1 && s.touched2)) st.reward += penalty;
+      if (s.on_large_bump() && !(s.touched1 && s.touched2)) st.reward += penalty;
     }
     st.terminated = st.success || stays_ >= stays_per_episode;
     st.truncated = !st.terminated && inner.truncated;
