@@ -54,8 +54,18 @@ for _ in $(seq 300); do
   sleep 0.05
 done
 kill -STOP "$sweep_pid"
-kill -9 $(pgrep -P "$sweep_pid") "$sweep_pid" 2>/dev/null || true
+children=$(pgrep -P "$sweep_pid" || true)
+kill -9 $children "$sweep_pid" 2>/dev/null || true
 wait "$sweep_pid" 2>/dev/null || true
+# SIGKILL is delivered asynchronously: a loaded machine can take a moment to end the run (CI once saw it still
+# running here). Wait until each child is gone or a zombie (which holds no lock), at most 10 s.
+for child in $children; do
+  for _ in $(seq 200); do
+    state=$(sed 's/.*) //' "/proc/$child/stat" 2>/dev/null | cut -d' ' -f1 || true)
+    [ -z "$state" ] || [ "$state" = Z ] || [ "$state" = X ] && break
+    sleep 0.05
+  done
+done
 "$cosil" sweep "$dir/tiny.toml" --out "$dir/b" --status > "$dir/status.log"
 grep -q "1 finished, 0 running, 1 started (will resume)" "$dir/status.log" || fail "--status after the kill: $(cat "$dir/status.log")"
 "$cosil" sweep "$dir/tiny.toml" --out "$dir/b" --jobs 1 > "$dir/b2.log" || fail "the sweep does not continue: $(cat "$dir/b2.log")"
