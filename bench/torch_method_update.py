@@ -1,7 +1,7 @@
 #!/usr/bin/python3
-"""PyTorch timing reference for one TD3, DAgger, BC+SAC, BC2SAC or ADV-Off update (docs/algorithms.md §2.7-§2.11),
-the computation of `cosil-bench update --method td3|dagger|bc+sac|bc2sac|adv-off`, on a padded time-major batch of B
-whole episodes (vector observations).
+"""PyTorch timing reference for one TD3, DAgger, BC+SAC, BC2SAC, ADV-Off, PPO or ADV-On update (docs/algorithms.md
+§2.7-§2.13), the computation of `cosil-bench update --method td3|dagger|bc+sac|bc2sac|adv-off|ppo|adv-on`, on a padded
+time-major batch of B whole episodes (vector observations).
 
 Networks as docs/algorithms.md §3.1-§3.4: history [ReLU(Linear(|A|->8))(prev action), ReLU(Linear(obs->32))(o)]
 -> LSTM(128) | GRU(128); actor [history, ReLU(Linear(obs->32))(o)] -> MLP [128, 128] -> |A| (TD3: tanh) or
@@ -16,6 +16,10 @@ MLP [128, 128] -> 1.
   bc2sac  the same in its BC phase (w = 1, alpha frozen); its SAC phase is bc+sac with w = 0
   adv-off bc+sac with w_t = exp(-20 d_aux,t) from an auxiliary imitation head (MLP [128, 128] on the actor's
           memory and shortcut), plus <d_aux>
+  ppo     the B episodes as one rollout: old log-probabilities and values (no grad), GAE(0.95) with masks, normalised
+          advantages; 4 epochs x 4 minibatches of whole episodes, each: actor and value network (own history, MLP ->
+          1) forward, clipped surrogate + 0.5 clipped value loss - 0.01 entropy, clip_grad_norm_(0.5), two Adam steps
+  adv-on  ppo with ADV-Off's auxiliary head and weights: <(1 - w)(l_clip - 0.01 H)> + <w d> + <d_aux>
 PyTorch computes every padded step; masks restrict the losses to the valid ones.
 
   /usr/bin/python3 bench/torch_method_update.py --method td3 --case car-flag --threads 2 --json
@@ -32,7 +36,7 @@ CASES = {  # obs dim, action dim, discrete, episode limit, gamma, lr
     "lunarlander-p": (5, 2, False, 160, 0.99, 3e-4),
 }
 ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-ap.add_argument("--method", choices=["td3", "dagger", "bc+sac", "bc2sac", "adv-off"], default="td3")
+ap.add_argument("--method", choices=["td3", "dagger", "bc+sac", "bc2sac", "adv-off", "ppo", "adv-on"], default="td3")
 ap.add_argument("--case", choices=sorted(CASES), default="car-flag")
 ap.add_argument("--memory", choices=["lstm", "gru"], default="lstm")
 ap.add_argument("--lengths", choices=["full", "mix"], default="full")
@@ -167,6 +171,73 @@ elif args.method == "dagger":
         opt_a.zero_grad()
         loss.backward()
         opt_a.step()
+
+elif args.method in ("ppo", "adv-on"):
+    actor, value = Actor(A if DISCRETE else 2 * A), Actor(1)
+    aux = mlp(H + 32, A if DISCRETE else 2 * A) if args.method == "adv-on" else None
+    actor_params = list(actor.parameters()) + (list(aux.parameters()) if aux is not None else [])
+    params = actor_params + list(value.parameters())
+    opt_a, opt_v = torch.optim.Adam(actor_params, lr=LR), torch.optim.Adam(value.parameters(), lr=LR)
+
+    def policy(x, b, u):  # log pi(a_t) and H_t at the transition slots
+        x = x[:-1]
+        if DISCRETE:
+            logp = torch.log_softmax(x, -1)
+            return (logp * b["a"]).sum(-1), -(logp.exp() * logp).sum(-1)
+        mean, ls = x[..., :A], torch.clamp(x[..., A:], -20, 2)
+        lp = (-0.5 * ((u - mean) / ls.exp()) ** 2 - ls - 0.5 * math.log(2 * math.pi)).sum(-1)
+        return lp, (ls + 0.5 + 0.5 * math.log(2 * math.pi)).sum(-1)
+
+    def update(b):
+        L = b["mask"].shape[0]
+        u = None if DISCRETE else torch.atanh(torch.clamp(b["a"], -(1 - 1e-6), 1 - 1e-6))
+        with torch.no_grad():
+            v = value(b["pa"], b["o"])[..., 0]  # (L + 1, B)
+            old_lp = policy(actor(b["pa"], b["o"]), b, u)[0]
+            adv, nxt = torch.zeros(L, B), torch.zeros(B)
+            for t in reversed(range(L)):  # padded steps get 0, so nothing flows back past an episode's end
+                live = 1 - b["d"][t]
+                delta = b["r"][t] + GAMMA * live * v[t + 1] - v[t]
+                nxt = (delta + GAMMA * 0.95 * live * nxt) * b["mask"][t]
+                adv[t] = nxt
+            ret = adv + v[:-1]
+            valid = b["mask"] > 0
+            mean, std = adv[valid].mean(), adv[valid].std()
+            adv = (adv - mean) / (std + 1e-5)
+        for epoch in range(4):
+            order = torch.randperm(B)
+            for mb in order.chunk(4):
+                m = b["mask"][:, mb]
+                n = m.sum()
+                sub = {k: b[k][:, mb] for k in ("pa", "o", "a", "mu")}
+                f = actor.features(sub["pa"], sub["o"])
+                x = actor.head(f)
+                lp, ent = policy(x, sub, None if DISCRETE else u[:, mb])
+                ratio = torch.exp(lp - old_lp[:, mb])
+                a_ = adv[:, mb]
+                clip_terms = -torch.min(ratio * a_, torch.clamp(ratio, 0.8, 1.2) * a_)
+                vv = value(sub["pa"], sub["o"])[:-1, :, 0]
+                v_old = v[:-1, mb]
+                v_clip = v_old + (vv - v_old).clamp(-0.2, 0.2)
+                r_ = ret[:, mb]
+                value_loss = 0.5 * (torch.max((vv - r_) ** 2, (v_clip - r_) ** 2) * m).sum() / n
+                if aux is not None:
+                    side = aux(f)[:-1]
+                    if DISCRETE:
+                        d_of = lambda z: -torch.log(torch.clamp(torch.softmax(z, -1), min=1e-8)).gather(-1, sub["mu"][:-1].unsqueeze(-1)).squeeze(-1)  # noqa: E731,E501
+                    else:
+                        d_of = lambda z: ((sub["mu"][:-1] - torch.tanh(z[..., :A])) ** 2).mean(-1)  # noqa: E731
+                    d, d_aux = d_of(x[:-1]), d_of(side)
+                    w = torch.exp(-20.0 * d_aux.detach())
+                    loss = (((1 - w) * (clip_terms - 0.01 * ent) + w * d + d_aux) * m).sum() / n + 0.5 * value_loss
+                else:
+                    loss = ((clip_terms - 0.01 * ent) * m).sum() / n + 0.5 * value_loss
+                opt_a.zero_grad()
+                opt_v.zero_grad()
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(params, 0.5)
+                opt_a.step()
+                opt_v.step()
 
 else:  # the hybrids on SAC(-D)
     actor = Actor(A if DISCRETE else 2 * A)

@@ -3,7 +3,8 @@
 of two whole episodes and tiny networks with random weights: COSIL discrete with the cross-entropy, KL and total
 variation; COSIL continuous (squared distance, and the released code's form); recurrent SAC and SAC-D; recurrent
 and Markovian TD3; DAgger discrete and continuous; Markovian COSIL; BC+SAC, BC2SAC (its BC phase) and ADV-Off,
-discrete and continuous; the asymmetric critic (history and state) for COSIL, SAC-D and TD3.
+discrete and continuous; the asymmetric critic (history and state) for COSIL, SAC-D and TD3; recurrent PPO and
+ADV-On (several epochs on one rollout), discrete and continuous.
 
 Run with Debian's python3-torch:   /usr/bin/python3 tools/make_update_fixtures.py    (not run by CI)
 
@@ -411,6 +412,115 @@ def dagger_case(name, discrete, seed):
     write(name, arrays)
 
 
+def ppo_case(name, discrete, seed, advisor=False):
+    """Recurrent PPO, section 2.13 as cosil implements it (cosil/learner/ppo.hpp): the behaviour log-probabilities
+    and values from the parameters before the update, GAE(lambda) (episode 0 terminates, episode 1 is truncated and
+    bootstraps from its last observation's value), advantages normalised with the unbiased std + 1e-5; then
+    PPO_EPOCHS epochs of ONE minibatch (both episodes, so the shuffled order cannot matter): clipped surrogate,
+    clipped value loss (coefficient PPO_VF), entropy bonus (PPO_ENT), the global gradient norm clipped to
+    PPO_MAX_NORM (torch.nn.utils.clip_grad_norm_), one Adam step of each network. advisor=True: ADV-On, with an
+    auxiliary imitation head on the actor's head input, the detached weight w = exp(-ADVISOR_ALPHA d_aux) and
+    L_actor = <(1 - w)(l_clip - PPO_ENT H)> + <w d> + <d_aux> (d: cross-entropy, or squared distance on tanh(m))."""
+    g = torch.Generator().manual_seed(seed)
+    A = 3 if discrete else 1
+    actor, value = Actor(A, discrete), Actor(A, discrete, outputs=1)
+    modules = [actor, value]
+    if advisor:
+        aux = mlp(H + EO, A if discrete else 2 * A)
+        modules.append(aux)
+    randomise(g, modules)
+    eps_data, arrays = make_episodes(g, A, discrete)
+    named = dict(actor.named("actor"))
+    named.update(value.named("value"))
+    if advisor:
+        named.update(mlp_named(aux, "actor_auxiliary"))
+
+    def imitation(e):  # d_t, d_aux,t over the episode's transitions
+        T = e["r"].shape[0]
+        f = actor.features(e["pa"], e["o"])[:T]
+        main, side = run_mlp(actor.mlp, f), run_mlp(aux, f)
+        if discrete:
+            d = lambda x: -(e["mu"][:T] * torch.log(torch.clamp(torch.softmax(x, -1), min=1e-8))).sum(-1)
+        else:
+            d = lambda x: ((e["mu"][:T] - torch.tanh(x[:, :A])) ** 2).mean(-1)
+        return d(main), d(side)
+    for key, p in named.items():
+        arrays["before." + key] = p.detach().clone().reshape(p.shape[0], -1)
+
+    def policy(e):  # log pi(a_t | h_t) and H_t over the episode's T transitions
+        T = e["r"].shape[0]
+        x = actor(e["pa"], e["o"])[:T]
+        if discrete:
+            logp_all = torch.log_softmax(x, -1)
+            return logp_all.gather(1, e["a_idx"].view(-1, 1)).squeeze(1), -(logp_all.exp() * logp_all).sum(-1)
+        mean, ls = x[:, :A], torch.clamp(x[:, A:], -20.0, 2.0)
+        u = torch.atanh(torch.clamp(e["a"], -(1 - 1e-6), 1 - 1e-6))
+        lp = (-0.5 * ((u - mean) / ls.exp()) ** 2 - ls - 0.5 * math.log(2 * math.pi)).sum(-1)
+        return lp, (ls + 0.5 + 0.5 * math.log(2 * math.pi)).sum(-1)
+
+    with torch.no_grad():
+        old_lp, old_v, adv, ret = [], [], [], []
+        for e in eps_data:
+            T = e["r"].shape[0]
+            v = value(e["pa"], e["o"])[:, 0]  # every observation slot
+            a_next, advantages = 0.0, torch.zeros(T)
+            for t in reversed(range(T)):
+                live = 1.0 - e["d"][t]
+                delta = e["r"][t] + GAMMA * live * v[t + 1] - v[t]
+                a_next = delta + GAMMA * PPO_LAMBDA * live * a_next
+                advantages[t] = a_next
+            old_lp.append(policy(e)[0])
+            old_v.append(v[:T])
+            adv.append(advantages)
+            ret.append(advantages + v[:T])
+        old_lp, old_v, adv, ret = torch.cat(old_lp), torch.cat(old_v), torch.cat(adv), torch.cat(ret)
+        arrays["advantages"] = adv.reshape(1, -1)
+        arrays["returns"] = ret.reshape(1, -1)
+        adv = (adv - adv.mean()) / (adv.std() + 1e-5)
+    actor_params = list(actor.parameters()) + (list(aux.parameters()) if advisor else [])
+    params = actor_params + list(value.parameters())
+    opt_a, opt_v = torch.optim.Adam(actor_params, lr=LR), torch.optim.Adam(value.parameters(), lr=LR)
+    keys = ["policy_loss", "value_loss", "entropy", "approx_kl", "clip_fraction", "grad_norm"]
+    if advisor:
+        keys += ["imitation", "auxiliary_imitation", "advisor_weight"]
+    stats = {k: 0.0 for k in keys}
+    for epoch in range(PPO_EPOCHS):
+        lp, ent = map(torch.cat, zip(*[policy(e) for e in eps_data]))
+        v = torch.cat([value(e["pa"], e["o"])[: e["r"].shape[0], 0] for e in eps_data])
+        ratio = torch.exp(lp - old_lp)
+        clip_terms = -torch.min(ratio * adv, torch.clamp(ratio, 1 - PPO_CLIP, 1 + PPO_CLIP) * adv)
+        v_clip = old_v + (v - old_v).clamp(-PPO_CLIP, PPO_CLIP)
+        value_loss = 0.5 * torch.max((v - ret) ** 2, (v_clip - ret) ** 2).mean()
+        if advisor:
+            d, d_aux = map(torch.cat, zip(*[imitation(e) for e in eps_data]))
+            w = torch.exp(-ADVISOR_ALPHA * d_aux.detach())
+            policy_loss = ((1 - w) * clip_terms).mean()
+            loss = policy_loss + PPO_VF * value_loss - PPO_ENT * ((1 - w) * ent).mean() + (w * d).mean() + d_aux.mean()
+        else:
+            policy_loss = clip_terms.mean()
+            loss = policy_loss + PPO_VF * value_loss - PPO_ENT * ent.mean()
+        opt_a.zero_grad()
+        opt_v.zero_grad()
+        loss.backward()
+        norm = torch.nn.utils.clip_grad_norm_(params, PPO_MAX_NORM)
+        assert norm > PPO_MAX_NORM, "the fixture must exercise the gradient clipping"
+        opt_a.step()
+        opt_v.step()
+        for k, x in (("policy_loss", policy_loss), ("value_loss", value_loss), ("entropy", ent.mean()),
+                     ("approx_kl", (old_lp - lp).mean()), ("clip_fraction", ((ratio - 1).abs() > PPO_CLIP).double().mean()),
+                     ("grad_norm", norm)) + ((("imitation", d.mean()), ("auxiliary_imitation", d_aux.mean()),
+                                              ("advisor_weight", w.mean())) if advisor else ()):
+            stats[k] += x.item() / PPO_EPOCHS
+    print(name, "clip fraction of the last epoch", ((ratio - 1).abs() > PPO_CLIP).double().mean().item())
+    for key, p in named.items():
+        arrays["after." + key] = p.detach().clone().reshape(p.shape[0], -1)
+    for k, x in stats.items():
+        arrays[k] = [[x]]
+    write(name, arrays)
+
+
+PPO_LAMBDA, PPO_EPOCHS, PPO_CLIP, PPO_VF, PPO_ENT, PPO_MAX_NORM = 0.8, 3, 0.2, 0.5, 0.05, 0.3  # not the defaults
+
 TD3_TARGET_NOISE, TD3_NOISE_CLIP = 0.2, 0.5
 BC_WEIGHT, ADVISOR_ALPHA = 0.3, 2.0  # not the defaults 0.5 and 20: a fixture must tell the two terms apart
 
@@ -437,3 +547,7 @@ if __name__ == "__main__":
     case("cosil_continuous_asymmetric", discrete=False, cosil=True, seed=19, asym=True)
     case("sac_discrete_asymmetric", discrete=True, cosil=False, seed=20, asym=True)
     td3_case("td3_asymmetric", seed=21, asym=True)
+    ppo_case("ppo_discrete", discrete=True, seed=22)
+    ppo_case("ppo_continuous", discrete=False, seed=23)
+    ppo_case("adv_on_discrete", discrete=True, seed=24, advisor=True)
+    ppo_case("adv_on_continuous", discrete=False, seed=25, advisor=True)

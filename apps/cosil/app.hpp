@@ -70,6 +70,15 @@ inline RunOptions read_run_config(const std::filesystem::path& dir) {
   kv.absent_means("bc_weight", record::format(defaults.bc_weight));
   kv.absent_means("bc_fraction", record::format(defaults.bc_fraction));
   kv.absent_means("advisor_alpha", record::format(defaults.advisor_alpha));
+  for (const auto& [key, value] : {std::pair<const char*, std::string>{"gae_lambda", record::format(defaults.gae_lambda)},
+                                   {"ppo_epochs", record::format(defaults.ppo_epochs)},
+                                   {"ppo_minibatches", record::format(defaults.ppo_minibatches)},
+                                   {"ppo_clip", record::format(defaults.ppo_clip)},
+                                   {"value_loss_coef", record::format(defaults.value_loss_coef)},
+                                   {"entropy_coef", record::format(defaults.entropy_coef)},
+                                   {"max_grad_norm", record::format(defaults.max_grad_norm)},
+                                   {"ppo_decay", record::format(defaults.ppo_decay)}})
+    kv.absent_means(key, value);  // the on-policy keys (cosil 0.1.0 before PPO)
   RunOptions o;
   kv.fill(o);
   kv.fill(o.learner);

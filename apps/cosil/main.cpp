@@ -165,7 +165,8 @@ int train(int argc, char** argv) {
   auto& l = o.learner;
   auto& t = o.train;
   d.info.defaults.apply(l, t);
-  apply_method_defaults(a.str("method", o.method), l);
+  if (const MethodLoopDefaults m = apply_method_defaults(a.str("method", o.method), l); m.batch_episodes > 0)
+    t.batch_episodes = m.batch_episodes;
   if (a.has("lr")) {
     set_from(a, "lr", l.actor_lr);
     l.critic_lr = l.actor_lr;

@@ -9,7 +9,7 @@ trap 'rm -rf "$dir"' EXIT
 passed=0
 fail() { echo "FAIL: $*" >&2; exit 1; }
 tiny=(--domain car-flag --warmup-episodes 1 --iterations 1 --updates-per-step 0.02 --eval-episodes 2 --batch 4)
-for run in "cosil lstm" "sac lstm" "td3 lstm" "dagger gru" "sac none" "td3 none" "bc+sac lstm" "bc2sac gru" "adv-off lstm"; do
+for run in "cosil lstm" "sac lstm" "td3 lstm" "dagger gru" "sac none" "td3 none" "bc+sac lstm" "bc2sac gru" "adv-off lstm" "ppo gru" "adv-on lstm"; do
   set -- $run
   out="$dir/$1-$2"
   "$cosil" train "${tiny[@]}" --method "$1" --memory "$2" --out "$out" >/dev/null

@@ -1,7 +1,7 @@
 // Exact resume (docs/reliability.md §1): a run interrupted at any point — in the middle of an episode, between an
 // episode and its updates, in the middle of an iteration's updates, during an evaluation — and resumed from its
 // checkpoint ends with the files of the run never interrupted: policy.cosil byte for byte, progress.csv and
-// summary.json identical except their wall-clock fields. For every method, at 1 and 2 threads. And the checkpoint
+// summary.json identical except their wall-clock fields. For every method (PPO and ADV-On too), at 1 and 2 threads. And the checkpoint
 // file's refusals: another method or configuration, another thread count, a torn or corrupted file (the previous
 // checkpoint is then used).
 #include <catch2/catch.hpp>
@@ -17,6 +17,7 @@
 #include "cosil/core/io.hpp"
 #include "cosil/learner/dagger.hpp"
 #include "cosil/learner/learner.hpp"
+#include "cosil/learner/ppo.hpp"
 #include "cosil/learner/td3.hpp"
 #include "cosil/nn/parallel.hpp"
 #include "cosil/train/trainer.hpp"
@@ -170,6 +171,10 @@ TEST_CASE("an interrupted run resumes to the uninterrupted run's results: every 
     check_resume<Learner<BcThenSac<SquaredDistance>, Box<1>, L8>, test::HiddenGoalEnv>("bc2sac", cfg, &goal_expert);
     check_resume<Learner<Advisor<SquaredDistance>, Box<1>, L8>, test::HiddenGoalEnv>("adv_off", cfg, &goal_expert);
     check_resume<Learner<CrossEntropy, Discrete<2>, memory::None>, test::CueEnv>("cosil_markovian", cfg, &test::cue_expert);
+    // on-policy: interrupted mid-rollout, the rollout so far is in the checkpoint and is completed on resume
+    check_resume<Ppo<Discrete<3>, L8>, test::LookEnv>("ppo_discrete", cfg);
+    check_resume<Ppo<Box<1>, L8>, test::HiddenGoalEnv>("ppo_continuous", cfg);
+    check_resume<AdvOn<CrossEntropy, Discrete<3>, L8>, test::LookEnv>("adv_on", cfg, &test::look_expert);
     LearnerConfig asymmetric = cfg;
     asymmetric.critic_input = CriticInput::history_and_state;
     check_resume<Learner<SquaredDistance, Box<1>, L8>, test::HiddenGoalEnv>("cosil_asymmetric", asymmetric, &goal_expert);

@@ -2,11 +2,12 @@
 // of every network after the update, for COSIL (cross-entropy, KL, total variation; squared distance, also in the
 // released code's form; Markovian), recurrent SAC and SAC-D, recurrent and Markovian TD3, DAgger, and BC+SAC,
 // BC2SAC (its BC phase) and ADV-Off (discrete and continuous), and the asymmetric critic (COSIL, SAC-D, TD3), whose
-// fixtures carry the true state's features ("episodeK.s").
+// fixtures carry the true state's features ("episodeK.s"); recurrent PPO and ADV-On (several epochs on one rollout).
 #include <catch2/catch.hpp>
 
 #include "cosil/learner/dagger.hpp"
 #include "cosil/learner/learner.hpp"
+#include "cosil/learner/ppo.hpp"
 #include "cosil/learner/td3.hpp"
 #include "cosil/replay/episode_replay.hpp"
 #include "support/fixture.hpp"
@@ -179,7 +180,54 @@ void check_dagger(const std::string& name) {
   CHECK(stats["bc_loss"] == Approx(fx["bc_loss"](0, 0)).epsilon(tol));
   compare(agent.actor_parameters(), fx, tol);
 }
+
+/// PPO: the generator's settings (PPO_LAMBDA, PPO_EPOCHS, one minibatch, PPO_CLIP, PPO_VF, PPO_ENT, PPO_MAX_NORM).
+template <class Agent, class S = typename Agent::Scalar>
+void check_ppo(const std::string& name) {
+  const test::Fixture fx(name);
+  LearnerConfig c = tiny_config(false);
+  c.gae_lambda = 0.8;
+  c.ppo_epochs = 3;
+  c.ppo_minibatches = 1;
+  c.ppo_clip = 0.2;
+  c.value_loss_coef = 0.5;
+  c.entropy_coef = 0.05;
+  c.max_grad_norm = 0.3;
+  Agent agent(ObservationShape{2, {}}, c, 0);
+  load(agent.actor_parameters(), fx, "before");
+  load(agent.value_parameters(), fx, "before");
+  load(agent.auxiliary_parameters(), fx, "before");
+  REQUIRE(agent.auxiliary_parameters().size() == (Agent::imitates ? 6u : 0u));
+  EpisodeBatch<S> batch;
+  nn::Matrix<S> unused;
+  fixture_batch<typename Agent::Space>(fx, batch, unused);
+  const Statistics stats = agent.update(batch);
+  const double tol = tolerance<S>();
+  REQUIRE(stats.size() == static_cast<int>(Agent::statistic_names.size()));
+  for (const char* key : Agent::statistic_names) {
+    INFO(key);
+    CHECK(stats[key] == Approx(fx[key](0, 0)).epsilon(tol).margin(tol));
+  }
+  CHECK(fx["clip_fraction"](0, 0) > 0);  // the fixture reaches the clipped region
+  compare(agent.actor_parameters(), fx, tol);
+  compare(agent.auxiliary_parameters(), fx, tol);
+  compare(agent.value_parameters(), fx, tol);
+}
 }  // namespace
+
+TEST_CASE("one recurrent PPO update (3 epochs on a rollout) matches PyTorch, discrete and continuous", "[learner][fixture][ppo]") {
+  check_ppo<Ppo<Discrete<3>, memory::Lstm<4>, double>>("update_ppo_discrete");
+  check_ppo<Ppo<Discrete<3>, memory::Lstm<4>, float>>("update_ppo_discrete");
+  check_ppo<Ppo<Box<1>, memory::Lstm<4>, double>>("update_ppo_continuous");
+  check_ppo<Ppo<Box<1>, memory::Lstm<4>, float>>("update_ppo_continuous");
+}
+
+TEST_CASE("one ADV-On update (PPO-ADVISOR, 3 epochs) matches PyTorch, discrete and continuous", "[learner][fixture][ppo][adv-on]") {
+  check_ppo<AdvOn<CrossEntropy, Discrete<3>, memory::Lstm<4>, double>>("update_adv_on_discrete");
+  check_ppo<AdvOn<CrossEntropy, Discrete<3>, memory::Lstm<4>, float>>("update_adv_on_discrete");
+  check_ppo<AdvOn<SquaredDistance, Box<1>, memory::Lstm<4>, double>>("update_adv_on_continuous");
+  check_ppo<AdvOn<SquaredDistance, Box<1>, memory::Lstm<4>, float>>("update_adv_on_continuous");
+}
 
 TEST_CASE("one COSIL update (discrete, cross-entropy) matches PyTorch", "[learner][fixture]") {
   check_update<Learner<CrossEntropy, Discrete<3>, memory::Lstm<4>, double>>("update_cosil_discrete");

@@ -19,8 +19,9 @@
 //     the first update);
 //   * `non_finite_parameter()`: the name of a parameter holding a NaN or an infinity, empty if none (the loop's
 //     guard stops a diverged run with it, cosil/train/trainer.hpp).
-// On-policy methods (PPO, ADV-On) satisfy the same concept; they bring their own rollout storage and report
-// `sampling = Sampling::on_policy`.
+// On-policy methods (PPO) satisfy the same concept with `sampling = Sampling::on_policy`: the loop then keeps no
+// replay; each iteration collects B whole episodes with the training policy and calls update() once on exactly
+// those (the method runs its own epochs and minibatches inside).
 #pragma once
 
 #include <array>
@@ -75,6 +76,7 @@ class Statistics {
 enum class Sampling {
   episodes,     ///< B whole episodes (every recurrent method)
   transitions,  ///< B single transitions (o_t, a_t, r_t, d_t, o_{t+1}): the Markovian methods
+  on_policy,    ///< no replay: the B whole episodes just collected with the current policy (PPO, §2.13)
 };
 
 /// How a method acts in its training episodes (cosil/train/rollout.hpp holds the rollout policies).

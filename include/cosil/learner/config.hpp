@@ -34,6 +34,13 @@ inline constexpr std::array<CriticInput, 2> all_values(CriticInput) {
   return {CriticInput::history, CriticInput::history_and_state};
 }
 
+/// PPO's learning rates and clip range over the run (docs/algorithms.md §2.13): constant, or decayed linearly to 0
+/// over the step budget.
+enum class PpoDecay { constant, linear };
+
+inline const char* to_string(PpoDecay d) { return d == PpoDecay::constant ? "constant" : "linear"; }
+inline constexpr std::array<PpoDecay, 2> all_values(PpoDecay) { return {PpoDecay::constant, PpoDecay::linear}; }
+
 inline const char* to_string(AlphaMode m) {
   switch (m) {
     case AlphaMode::adaptive: return "adaptive";
@@ -76,7 +83,16 @@ struct LearnerConfig {
   // the imitation + RL hybrids (§2.9–§2.11)
   double bc_weight = 0.5;       ///< BC+SAC: w_BC in [0, 1]
   double bc_fraction = 0.1;     ///< BC2SAC: p_BC in [0, 1], the share of the step budget spent on pure BC
-  double advisor_alpha = 20.0;  ///< ADV-Off: α_adv >= 0 of the weight exp(−α_adv·d_aux) [D7]
+  double advisor_alpha = 20.0;  ///< ADV-Off, ADV-On: α_adv >= 0 of the weight exp(−α_adv·d_aux) [D7]
+  // the on-policy methods (§2.13)
+  double gae_lambda = 0.95;     ///< λ of GAE(λ)
+  int ppo_epochs = 4;           ///< passes over each rollout
+  int ppo_minibatches = 4;      ///< minibatches of whole episodes per pass (at most the rollout's episodes)
+  double ppo_clip = 0.2;        ///< ε of the clipped surrogate and of the value clipping
+  double value_loss_coef = 0.5;  ///< c_v
+  double entropy_coef = 0.01;   ///< c_e
+  double max_grad_norm = 0.5;   ///< the global gradient norm is clipped to this (0: no clipping)
+  PpoDecay ppo_decay = PpoDecay::constant;
 
   void validate() const {
     require(std::isfinite(gamma) && gamma >= 0 && gamma <= 1, "gamma", gamma, "must be in [0, 1]");
@@ -102,6 +118,13 @@ struct LearnerConfig {
     require(std::isfinite(bc_weight) && bc_weight >= 0 && bc_weight <= 1, "bc_weight", bc_weight, "must be in [0, 1]");
     require(std::isfinite(bc_fraction) && bc_fraction >= 0 && bc_fraction <= 1, "bc_fraction", bc_fraction, "must be in [0, 1]");
     require(std::isfinite(advisor_alpha) && advisor_alpha >= 0, "advisor_alpha", advisor_alpha, "must be >= 0");
+    require(std::isfinite(gae_lambda) && gae_lambda >= 0 && gae_lambda <= 1, "gae_lambda", gae_lambda, "must be in [0, 1]");
+    require(ppo_epochs >= 1, "ppo_epochs", ppo_epochs, "must be >= 1");
+    require(ppo_minibatches >= 1, "ppo_minibatches", ppo_minibatches, "must be >= 1");
+    require(std::isfinite(ppo_clip) && ppo_clip > 0, "ppo_clip", ppo_clip, "must be > 0");
+    require(std::isfinite(value_loss_coef) && value_loss_coef >= 0, "value_loss_coef", value_loss_coef, "must be >= 0");
+    require(std::isfinite(entropy_coef) && entropy_coef >= 0, "entropy_coef", entropy_coef, "must be >= 0");
+    require(std::isfinite(max_grad_norm) && max_grad_norm >= 0, "max_grad_norm", max_grad_norm, "must be >= 0 (0: no clipping)");
   }
 };
 
@@ -135,7 +158,15 @@ void visit_fields(C& c, V&& v) {
   v("divergence_form", c.divergence_form, "continuous COSIL: paper (-alpha D on tanh(m)) | reference (+alpha D on the pre-tanh mean)");
   v("bc_weight", c.bc_weight, "BC+SAC: weight w_BC in [0, 1] of the imitation loss");
   v("bc_fraction", c.bc_fraction, "BC2SAC: share p_BC in [0, 1] of the step budget spent on pure BC");
-  v("advisor_alpha", c.advisor_alpha, "ADV-Off: alpha_adv >= 0 of the ADVISOR weight exp(-alpha_adv d_aux)");
+  v("advisor_alpha", c.advisor_alpha, "ADV-Off, ADV-On: alpha_adv >= 0 of the ADVISOR weight exp(-alpha_adv d_aux)");
+  v("gae_lambda", c.gae_lambda, "PPO: lambda of GAE(lambda) in [0, 1]");
+  v("ppo_epochs", c.ppo_epochs, "PPO: passes over each rollout");
+  v("ppo_minibatches", c.ppo_minibatches, "PPO: minibatches of whole episodes per pass");
+  v("ppo_clip", c.ppo_clip, "PPO: epsilon of the clipped surrogate and of the value clipping");
+  v("value_loss_coef", c.value_loss_coef, "PPO: value-loss coefficient c_v");
+  v("entropy_coef", c.entropy_coef, "PPO: entropy-bonus coefficient c_e");
+  v("max_grad_norm", c.max_grad_norm, "PPO: clip of the global gradient norm (0: none)");
+  v("ppo_decay", c.ppo_decay, "PPO: constant | linear (learning rates and epsilon decay linearly to 0 over the budget)");
 }
 
 }  // namespace cosil

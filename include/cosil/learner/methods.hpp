@@ -5,7 +5,7 @@
 //   cosil::with_memory("gru", [&]<class Memory>() { ... });
 //
 // COSIL's divergence follows the action space (docs/algorithms.md §2.1): the cross-entropy for Discrete<N> [D4],
-// the squared distance on tanh(m) for Box<D> [D2]; DAgger and the hybrids (BC+SAC, BC2SAC, ADV-Off) imitate
+// the squared distance on tanh(m) for Box<D> [D2]; DAgger and the hybrids (BC+SAC, BC2SAC, ADV-Off, ADV-On) imitate
 // with the same divergence (§5 item 1).
 #pragma once
 
@@ -20,6 +20,7 @@
 #include "cosil/divergence/hybrid.hpp"
 #include "cosil/learner/dagger.hpp"
 #include "cosil/learner/learner.hpp"
+#include "cosil/learner/ppo.hpp"
 #include "cosil/learner/td3.hpp"
 #include "cosil/memory/memory.hpp"
 
@@ -37,7 +38,7 @@ struct MethodInfo {
   bool needs_expert;
 };
 
-inline constexpr std::array<MethodInfo, 7> methods{{
+inline constexpr std::array<MethodInfo, 9> methods{{
     {"cosil", "COSIL: soft actor-critic whose entropy bonus is a divergence to the state expert, alpha tuned to D-bar",
      "2.2, 2.3", true, true, true},
     {"sac", "recurrent SAC (continuous) or SAC-Discrete: the entropy bonus, no expert", "2.5, 2.6", true, true, false},
@@ -51,6 +52,10 @@ inline constexpr std::array<MethodInfo, 7> methods{{
      true, true},
     {"adv-off", "ADV-Off: off-policy ADVISOR, imitation weighted per step by an auxiliary imitation head (--advisor-alpha)",
      "2.11", true, true, true},
+    {"ppo", "recurrent PPO: on-policy rollouts of B whole episodes, GAE(lambda), clipped surrogate, value network, no expert",
+     "2.13", true, true, false},
+    {"adv-on", "ADV-On: on-policy ADVISOR, PPO whose actor loss mixes imitation by an auxiliary head's weight (--advisor-alpha)",
+     "2.13", true, true, true},
 }};
 
 inline std::string method_names() {
@@ -79,16 +84,27 @@ decltype(auto) with_method(std::string_view name, F&& f) {
   if (name == "bc+sac") return f.template operator()<Learner<BcPlusSac<D>, Space, M>>();
   if (name == "bc2sac") return f.template operator()<Learner<BcThenSac<D>, Space, M>>();
   if (name == "adv-off") return f.template operator()<Learner<Advisor<D>, Space, M>>();
+  if (name == "ppo") return f.template operator()<Ppo<Space, M>>();
+  if (name == "adv-on") return f.template operator()<AdvOn<D, Space, M>>();
   if constexpr (!Space::is_discrete)
     if (name == "td3") return f.template operator()<Td3<Space, M>>();
   return f.template operator()<Learner<D, Space, M>>();  // "cosil"
 }
 
+/// The training loop's settings a method's defaults change (0: keep the domain's).
+struct MethodLoopDefaults {
+  int batch_episodes = 0;
+};
+
 /// A method's own defaults, applied over the domain's (docs/algorithms.md §4.3) and under the user's options:
 /// discrete ADV-Off targets β_H = 0 (the reference README's value; it lets α fall towards 0, leaving the ADVISOR
-/// weight to balance imitation and RL). Unknown names are left to find_method.
-inline void apply_method_defaults(std::string_view method, LearnerConfig& config) {
+/// weight to balance imitation and RL); the on-policy methods collect rollouts of 16 episodes (the paper's 16
+/// processes with num-steps the episode limit, §2.13), returned for the caller's TrainConfig. Unknown names are
+/// left to find_method.
+inline MethodLoopDefaults apply_method_defaults(std::string_view method, LearnerConfig& config) {
   if (method == "adv-off") config.target_entropy_ratio = 0.0;
+  if (method == "ppo" || method == "adv-on") return {16};
+  return {};
 }
 
 inline constexpr std::array<std::string_view, 3> memory_names{"lstm", "gru", "none"};

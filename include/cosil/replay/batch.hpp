@@ -11,6 +11,7 @@
 
 #include <vector>
 
+#include "cosil/core/error.hpp"
 #include "cosil/nn/packed.hpp"
 #include "cosil/nn/types.hpp"
 
@@ -35,5 +36,57 @@ struct EpisodeBatch {
   /// observation column of the next observation of transition column c
   int next(int c) const { return c + layout.batch_size(0); }
 };
+
+/// Packs the episodes of `in` ranked `ranks` (positions in in.layout's sorted order, each at most once) into `out`,
+/// a batch of its own; `transition_of[c]` = the transition column of `in` that out's transition column c came
+/// from (to carry per-transition data along). PPO's minibatches of whole episodes (cosil/learner/ppo.hpp).
+template <class S>
+void gather_episodes(const EpisodeBatch<S>& in, const std::vector<int>& ranks, EpisodeBatch<S>& out,
+                     std::vector<int>& transition_of, std::vector<int>& lengths) {
+  require(!ranks.empty(), "episodes to gather", 0, "must be >= 1");
+  lengths.resize(ranks.size());
+  for (std::size_t i = 0; i < ranks.size(); ++i) {
+    require(ranks[i] >= 0 && ranks[i] < in.layout.sequences(), "episode rank", ranks[i], "is not in the batch");
+    lengths[i] = in.layout.sorted_length(ranks[i]);
+  }
+  out.layout.assign(lengths);
+  const int B_in = in.layout.batch_size(0), B = out.layout.batch_size(0);
+  const int n_obs = out.layout.total(), n_trans = n_obs - B;
+  out.observation_slots = n_obs;
+  out.transitions = n_trans;
+  const auto rows = [](const nn::Matrix<S>& m) { return m.rows(); };
+  nn::reserve_cols(out.observations, rows(in.observations), n_obs);
+  nn::reserve_cols(out.previous_actions, rows(in.previous_actions), n_obs);
+  nn::reserve_cols(out.expert_actions, rows(in.expert_actions), n_obs);
+  nn::reserve_cols(out.states, rows(in.states), n_obs);
+  nn::reserve_cols(out.actions, rows(in.actions), n_trans);
+  nn::reserve_cols(out.rewards, 1, n_trans);
+  nn::reserve_cols(out.terminals, 1, n_trans);
+  out.now.resize(static_cast<std::size_t>(n_trans));
+  transition_of.resize(static_cast<std::size_t>(n_trans));
+  const bool discrete = !in.expert_index.empty();
+  out.expert_index.resize(discrete ? static_cast<std::size_t>(n_obs) : 0);
+  out.action_index.resize(discrete ? static_cast<std::size_t>(n_trans) : 0);
+  for (int r = 0; r < out.layout.sequences(); ++r) {
+    const int from = ranks[static_cast<std::size_t>(out.layout.original(r))], L = out.layout.sorted_length(r);
+    for (int k = 0; k < L; ++k) {
+      const int o = out.layout.column(k, r), i = in.layout.column(k, from);
+      out.observations.col(o) = in.observations.col(i);
+      out.previous_actions.col(o) = in.previous_actions.col(i);
+      out.expert_actions.col(o) = in.expert_actions.col(i);
+      if (out.states.rows() > 0) out.states.col(o) = in.states.col(i);
+      if (discrete) out.expert_index[static_cast<std::size_t>(o)] = in.expert_index[static_cast<std::size_t>(i)];
+    }
+    for (int t = 0; t + 1 < L; ++t) {
+      const int c = out.layout.column(t + 1, r) - B, ci = in.layout.column(t + 1, from) - B_in;
+      out.now[static_cast<std::size_t>(c)] = out.layout.column(t, r);
+      transition_of[static_cast<std::size_t>(c)] = ci;
+      out.actions.col(c) = in.actions.col(ci);
+      out.rewards(0, c) = in.rewards(0, ci);
+      out.terminals(0, c) = in.terminals(0, ci);
+      if (discrete) out.action_index[static_cast<std::size_t>(c)] = in.action_index[static_cast<std::size_t>(ci)];
+    }
+  }
+}
 
 }  // namespace cosil

@@ -123,6 +123,14 @@ class EpisodeReplay {
 
   std::size_t episodes() const { return episodes_.size(); }
   long transitions() const { return transitions_; }
+  /// Drops every episode (the on-policy loop's rollout, after its update); the capacity stays.
+  void clear() {
+    episodes_.clear();
+    transitions_ = 0;
+    bytes_ = 0;
+    state_size_ = 0;
+    ends_valid_ = false;
+  }
   long capacity() const { return capacity_; }
   /// Features of the true state per observation (0: no state recorded).
   int state_size() const { return state_size_; }

@@ -38,6 +38,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <numeric>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -172,35 +173,39 @@ class Trainer {
     // Ctrl-C, a checkpoint followed by a kill — is a position (phase_, iteration_open_, pending_updates_) from
     // which it continues exactly. An episode interrupted mid-way is dropped and its random draws given back.
     const auto halted = [&] { return stop.load() || !result_.stopped.empty(); };
-    if (phase_ == Phase::warmup) {  // uniform-random episodes, then one burst of updates
-      while (env_steps_ < static_cast<long>(config_.warmup_episodes) * limit_ && env_steps_ < total_ && !halted()) collect(true);
-      if (!halted()) {
-        pending_updates_ = static_cast<long>(std::floor(static_cast<double>(env_steps_) * config_.updates_per_step));
-        phase_ = Phase::warmup_updates;
+    if constexpr (on_policy) {
+      run_on_policy(halted);
+    } else {
+      if (phase_ == Phase::warmup) {  // uniform-random episodes, then one burst of updates
+        while (env_steps_ < static_cast<long>(config_.warmup_episodes) * limit_ && env_steps_ < total_ && !halted()) collect(true);
+        if (!halted()) {
+          pending_updates_ = static_cast<long>(std::floor(static_cast<double>(env_steps_) * config_.updates_per_step));
+          phase_ = Phase::warmup_updates;
+        }
       }
-    }
-    if (phase_ == Phase::warmup_updates) {
-      run_updates();
-      if (!halted()) {
+      if (phase_ == Phase::warmup_updates) {
+        run_updates();
+        if (!halted()) {
+          maybe_evaluate();
+          phase_ = Phase::iterating;
+        }
+      }
+      while (phase_ == Phase::iterating && !halted()) {
+        if (!iteration_open_) {  // one episode of the training policy opens an iteration
+          if (env_steps_ >= total_) break;
+          const int length = collect(false);
+          if (length == 0) break;  // dropped (interrupted, or a non-finite observation stopped the run)
+          learner_.set_progress(env_steps_, total_);
+          pending_updates_ = std::max(1L, static_cast<long>(std::ceil(config_.updates_per_step * length)));
+          iteration_open_ = true;
+        }
+        run_updates();
+        if (halted()) break;
+        ++iteration_;
+        iteration_open_ = false;
         maybe_evaluate();
-        phase_ = Phase::iterating;
+        if (iteration_ % config_.checkpoint_every == 0) checkpoint();
       }
-    }
-    while (phase_ == Phase::iterating && !halted()) {
-      if (!iteration_open_) {  // one episode of the training policy opens an iteration
-        if (env_steps_ >= total_) break;
-        const int length = collect(false);
-        if (length == 0) break;  // dropped (interrupted, or a non-finite observation stopped the run)
-        learner_.set_progress(env_steps_, total_);
-        pending_updates_ = std::max(1L, static_cast<long>(std::ceil(config_.updates_per_step * length)));
-        iteration_open_ = true;
-      }
-      run_updates();
-      if (halted()) break;
-      ++iteration_;
-      iteration_open_ = false;
-      maybe_evaluate();
-      if (iteration_ % config_.checkpoint_every == 0) checkpoint();
     }
     result_.interrupted = stop.load();
     // a stopped run's networks are neither evaluated nor saved; an interrupted one is saved where it is, and
@@ -231,6 +236,10 @@ class Trainer {
     total_ = config_.env_steps > 0 ? config_.env_steps
                                    : static_cast<long>(limit_) * (config_.warmup_episodes + config_.iterations);
     learner_.reserve(config_.batch_episodes * (limit_ + 1));
+    if constexpr (on_policy)  // the rollout lives in replay_: an eviction would drop part of it
+      require(config_.replay_capacity >= static_cast<long>(config_.batch_episodes) * limit_, "replay_capacity", config_.replay_capacity,
+              detail::concat("is below one rollout of an on-policy method (batch_episodes x episode limit = ", config_.batch_episodes,
+                             " x ", limit_, ")"));
     // an asymmetric critic reads the true state: every observation's is recorded with it (§3.2)
     if constexpr (requires { agent.critic_state_size(); }) {
       if (agent.critic_state_size() > 0) {
@@ -243,6 +252,34 @@ class Trainer {
                   "this environment exposes no state with features (cosil/core/state_features.hpp)");
         }
       }
+    }
+  }
+
+  static constexpr bool on_policy = AgentT::sampling == Sampling::on_policy;
+
+  /// The on-policy schedule (docs/algorithms.md §2.13): no warm-up and no replay; each iteration collects B whole
+  /// episodes with the training policy into replay_ (which then holds only that rollout, and is checkpointed with
+  /// it, so a run interrupted mid-rollout resumes it exactly), refreshes the schedules, runs one update on them and
+  /// drops them. The last rollout is completed even where it passes the step budget.
+  template <class Halted>
+  void run_on_policy(const Halted& halted) {
+    if (phase_ == Phase::warmup || phase_ == Phase::warmup_updates) phase_ = Phase::iterating;
+    while (phase_ == Phase::iterating && !halted()) {
+      if (!iteration_open_) {
+        if (replay_.episodes() == 0 && env_steps_ >= total_) break;
+        while (static_cast<int>(replay_.episodes()) < config_.batch_episodes)
+          if (collect(false) == 0) return;  // dropped (interrupted, or a non-finite observation stopped the run)
+        learner_.set_progress(env_steps_, total_);
+        pending_updates_ = 1;
+        iteration_open_ = true;
+      }
+      run_updates();
+      if (halted()) break;
+      ++iteration_;
+      iteration_open_ = false;
+      replay_.clear();
+      maybe_evaluate();
+      if (iteration_ % config_.checkpoint_every == 0) checkpoint();
     }
   }
 
@@ -292,8 +329,15 @@ class Trainer {
   void run_updates() {
     constexpr std::size_t K = AgentT::statistic_names.size();
     while (pending_updates_ > 0 && !detail::interrupt_flag().load()) {
-      if constexpr (AgentT::sampling == Sampling::transitions) replay_.sample_transitions(config_.batch_episodes, rng_, batch_);
-      else replay_.sample(config_.batch_episodes, rng_, batch_);
+      if constexpr (on_policy) {
+        all_episodes_.resize(replay_.episodes());
+        std::iota(all_episodes_.begin(), all_episodes_.end(), std::size_t{0});
+        replay_.pack_episodes(all_episodes_, batch_);
+      } else if constexpr (AgentT::sampling == Sampling::transitions) {
+        replay_.sample_transitions(config_.batch_episodes, rng_, batch_);
+      } else {
+        replay_.sample(config_.batch_episodes, rng_, batch_);
+      }
       const Statistics s = learner_.update(batch_);
       require(s.size() == static_cast<int>(K), "statistics of an update", s.size(), "differ from the method's statistic_names");
       ++updates_;
@@ -338,7 +382,11 @@ class Trainer {
 
   void maybe_evaluate() {
     const long i = env_steps_ / limit_;
-    if (i != last_eval_iteration_ && i % config_.eval_interval == 0) evaluate_now();
+    if constexpr (on_policy) {  // a rollout can pass several multiples of eval_interval at once
+      if (last_eval_iteration_ < 0 || i / config_.eval_interval != last_eval_iteration_ / config_.eval_interval) evaluate_now();
+    } else if (i != last_eval_iteration_ && i % config_.eval_interval == 0) {
+      evaluate_now();
+    }
   }
 
   void evaluate_now() {
@@ -591,6 +639,7 @@ class Trainer {
   Rng rng_, eval_rng_;
   EpisodeT episode_;
   EpisodeBatch<typename AgentT::Scalar> batch_;
+  std::vector<std::size_t> all_episodes_;  // the on-policy rollout's indices
   TrainResult result_;
   // the schedule's position (what a checkpoint holds besides the agent, the replay and the random streams)
   enum class Phase : std::uint8_t { warmup, warmup_updates, iterating, finished };
