@@ -1,6 +1,7 @@
 // cosil-bench: timings of cosil's engine, updates and environments; one JSON line per run.
 //   cosil-bench sequence [--memory lstm|gru] [--lengths full|mix] [--threads N] ...
 //   cosil-bench env --domain NAME [--steps N]
+//   cosil-bench rollout --domain car-flag|minigrid-memory --envs N [--episodes B] [--rollouts R]
 // See docs/performance.md for the figures and the commands that produced them.
 #include <cstdio>
 #include <cstring>
@@ -14,6 +15,7 @@ int sequence_main(int argc, char** argv);
 int peak_main(int argc, char** argv);
 int update_main(int argc, char** argv);
 int env_main(int argc, char** argv);
+int rollout_main(int argc, char** argv);
 }
 
 int main(int argc, char** argv) {
@@ -23,7 +25,8 @@ int main(int argc, char** argv) {
       "  sequence   forward + backward of the recurrent memory model (vs torch_sequence_model.py)\n"
       "  update     one full COSIL / recurrent-SAC update (vs torch_cosil_update.py)\n"
       "  peak       the machine's measured float FMA throughput\n"
-      "  env        environment steps per second with the state expert acting\n";
+      "  env        environment steps per second with the state expert acting\n"
+      "  rollout    on-policy collection steps per second with N environments stepped together (PPO)\n";
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
     std::printf("%s", usage);
     return argc < 2 ? 2 : 0;
@@ -34,6 +37,7 @@ int main(int argc, char** argv) {
     if (command == "peak") return cosil::bench::peak_main(argc, argv);
     if (command == "update") return cosil::bench::update_main(argc, argv);
     if (command == "env") return cosil::bench::env_main(argc, argv);
+    if (command == "rollout") return cosil::bench::rollout_main(argc, argv);
     std::fprintf(stderr, "cosil-bench: unknown command '%s'\n%s", argv[1], usage);
     return 2;
   } catch (const std::exception& e) {

@@ -79,6 +79,7 @@ inline RunOptions read_run_config(const std::filesystem::path& dir) {
                                    {"max_grad_norm", record::format(defaults.max_grad_norm)},
                                    {"ppo_decay", record::format(defaults.ppo_decay)}})
     kv.absent_means(key, value);  // the on-policy keys (cosil 0.1.0 before PPO)
+  kv.absent_means("envs", record::format(TrainConfig{}.envs));
   RunOptions o;
   kv.fill(o);
   kv.fill(o.learner);
@@ -94,8 +95,10 @@ template <class Env, class ExpertT, class AgentT>
 int train_with(const RunOptions& o) {
   AgentT agent = AgentT::template for_env<Env>(o.learner, o.train.seed);
   Env env, eval_env;
-  if (!o.train.resume) write_run_config(o);  // the folder exists and is locked (main.cpp); a resumed run keeps its own
   auto go = [&](auto& trainer) {
+    // after the agent and the trainer accepted the settings, so that a refused run leaves no run.cfg; the folder
+    // exists and is locked (main.cpp); a resumed run keeps its own
+    if (!o.train.resume) write_run_config(o);
     if (o.train.resume) std::printf("cosil train: %s\n", trainer.restore().c_str());
     std::printf("cosil train: %s, %s, memory %s, seed %llu, %ld env steps, %d thread(s) -> %s\n", o.domain.c_str(),
                 o.method.c_str(), o.memory.c_str(), static_cast<unsigned long long>(o.train.seed), trainer.total_env_steps(),

@@ -36,6 +36,13 @@ expect_refusal "--bc-weight = 1.5" "$cosil" train "${tiny[@]}" --method bc+sac -
 expect_refusal "--bc-fraction = -0.1" "$cosil" train "${tiny[@]}" --method bc2sac --bc-fraction -0.1 --out "$dir/x"
 expect_refusal "--advisor-alpha = -1" "$cosil" train "${tiny[@]}" --method adv-off --advisor-alpha -1 --out "$dir/x"
 expect_refusal "--divergence-form = reference" "$cosil" train "${tiny[@]}" --method sac --divergence-form reference --out "$dir/x"
+expect_refusal "--envs = 2: several environments are for the on-policy methods" "$cosil" train "${tiny[@]}" --method sac --envs 2 --out "$dir/x"
+"$cosil" train "${tiny[@]}" --method ppo --envs 3 --out "$dir/ppo-envs" >/dev/null
+grep -q "^envs=3$" "$dir/ppo-envs/run.cfg" || fail "run.cfg of ppo does not record envs"
+grep -q "^batch_episodes=4$" "$dir/ppo-envs/run.cfg" || fail "--batch is not the rollout of ppo"
+"$cosil" eval --run "$dir/ppo-envs" --episodes 2 >/dev/null || fail "cosil eval of ppo with --envs 3"
+echo "ok: ppo trains with --envs 3 (recorded in run.cfg) and evaluates"
+passed=$((passed + 1))
 expect_refusal "--divergence-form = 'tanh'" "$cosil" train "${tiny[@]}" --divergence-form tanh --out "$dir/x"
 "$cosil" train "${tiny[@]}" --method cosil --divergence-form reference --out "$dir/reference" >/dev/null
 grep -q "^divergence_form=reference$" "$dir/reference/run.cfg" || fail "run.cfg does not record divergence_form=reference"

@@ -7,10 +7,13 @@
 
 #include <array>
 #include <cmath>
+#include <filesystem>
 
 #include "core/toy_envs.hpp"
 #include "learner/micro.hpp"
+#include "cosil/core/io.hpp"
 #include "cosil/learner/gae.hpp"
+#include "cosil/learner/learner.hpp"
 #include "cosil/learner/ppo.hpp"
 #include "cosil/replay/episode_replay.hpp"
 #include "cosil/train/trainer.hpp"
@@ -229,4 +232,45 @@ TEST_CASE("ADV-On learns from the state expert faster than PPO from the reward, 
   CHECK(adv_look > ppo_look + 0.15);
   CHECK(adv_goal >= 0.9);
   CHECK(adv_goal > ppo_goal + 0.15);
+}
+
+TEST_CASE("several environments stepped together: the same learning, deterministic for a fixed count, refused off-policy",
+          "[ppo][envs]") {
+  using Agent = Ppo<Discrete<2>, memory::Lstm<16>>;
+  const auto run = [](int envs, std::uint64_t seed, const std::filesystem::path& out) {
+    Agent agent = Agent::for_observations<test::PlainCueEnv::ObservationSpace>(ppo_config(), seed);
+    test::PlainCueEnv env, eval_env;
+    TrainConfig t = test::micro_train(0, seed, 16 * 20, 100);
+    t.batch_episodes = 16;
+    t.envs = envs;
+    t.env_steps = 60L * 16 * env.episode_limit();
+    t.out = out;
+    Trainer trainer(agent, env, eval_env, t);
+    return trainer.run();
+  };
+  const auto dir = std::filesystem::temp_directory_path() / "cosil_test_ppo_envs";
+  std::filesystem::remove_all(dir);
+  // the learning curve of --envs 1 and --envs 4: the same task solved (other draws, so other numbers)
+  for (const int envs : {1, 4}) {
+    bool ok = false;
+    for (std::uint64_t seed = 1; seed <= 3 && !ok; ++seed) ok = run(envs, seed, "").final_eval.success_rate >= 0.95;
+    INFO("envs " << envs);
+    CHECK(ok);
+  }
+  // deterministic for a fixed count: the same files twice
+  const TrainResult a = run(4, 2, dir / "a"), b = run(4, 2, dir / "b");
+  CHECK(a.updates == 60);
+  CHECK(a.episodes == 60 * 16);
+  CHECK(io::read_all(dir / "a" / "policy.cosil") == io::read_all(dir / "b" / "policy.cosil"));
+  CHECK(a.final_eval.mean_return == b.final_eval.mean_return);
+  // more environments than the rollout has episodes: the extra ones idle
+  CHECK(run(20, 2, "").episodes == 60 * 16);
+  std::filesystem::remove_all(dir);
+  // an off-policy method collects one episode per iteration
+  using Sac = Learner<Entropy, Discrete<2>, memory::Lstm<8>>;
+  Sac sac = Sac::for_observations<test::PlainCueEnv::ObservationSpace>(test::small_config(), 0);
+  test::PlainCueEnv env, eval_env;
+  TrainConfig t = test::micro_train(2, 0);
+  t.envs = 2;
+  CHECK_THROWS_WITH(Trainer(sac, env, eval_env, t), Catch::Contains("envs = 2: several environments are for the on-policy methods"));
 }

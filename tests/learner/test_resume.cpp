@@ -42,6 +42,14 @@ struct Interrupting : A {
     tick();
     return A::act(state, o, deterministic, rng);
   }
+  template <class Observation>
+    requires requires(A& a, const std::vector<typename A::ActingState*>& s, const std::vector<const Observation*>& o,
+                      const std::vector<Rng*>& r, std::vector<typename A::Action>& out) { a.act_batch(s, o, r, out); }
+  void act_batch(const std::vector<typename A::ActingState*>& s, const std::vector<const Observation*>& o,
+                 const std::vector<Rng*>& r, std::vector<typename A::Action>& out) {
+    tick();  // one event per batched step of several environments
+    A::act_batch(s, o, r, out);
+  }
   Statistics update(const EpisodeBatch<typename A::Scalar>& b) {
     tick();
     return A::update(b);
@@ -90,8 +98,9 @@ fs::path fresh_dir(const std::string& name) {
   return dir;
 }
 
-TrainConfig resume_train(const fs::path& out) {
+TrainConfig resume_train(const fs::path& out, int envs = 1) {
   TrainConfig t = test::micro_train(24, 7, 5, 4);
+  t.envs = envs;
   t.warmup_episodes = 6;
   t.batch_episodes = 8;
   t.updates_per_step = 0.75;
@@ -112,12 +121,12 @@ LearnerConfig resume_config() {
 /// points, from scratch with an interrupt at each and a resume after it; every resumed run must end with the
 /// uninterrupted run's files.
 template <class A, class E, class... X>
-void check_resume(const std::string& name, const LearnerConfig& cfg, X... expert) {
+void check_resume_with(const std::string& name, const LearnerConfig& cfg, int envs, X... expert) {
   const auto train = [&](const fs::path& dir, bool resume, long interrupt_at) {
     Interrupting<A> agent(shape_for<E>(cfg), cfg, 7);
     agent.interrupt_at = interrupt_at;
     E env, eval_env;
-    TrainConfig t = resume_train(dir);
+    TrainConfig t = resume_train(dir, envs);
     t.resume = resume;
     Trainer trainer(agent, env, eval_env, expert..., t, "\"case\": \"" + name + "\"");
     const TrainResult r = trainer.run();
@@ -127,7 +136,7 @@ void check_resume(const std::string& name, const LearnerConfig& cfg, X... expert
   const auto reference = fresh_dir(name + "_reference");
   const auto [interrupted, events] = train(reference, false, -1);
   REQUIRE(!interrupted);
-  REQUIRE(events > 100);
+  REQUIRE(events > (envs > 1 ? 40 : 100));  // a batched step of several environments is one event
   // interrupt points spread over the run (warm-up, updates, episodes, evaluations), once, twice and three times
   const std::vector<std::vector<long>> plans = {
       {3}, {events / 7}, {events / 3}, {events / 2 + 1}, {events * 9 / 10}, {events / 5, events / 5 + 1, events / 3}};
@@ -150,6 +159,10 @@ void check_resume(const std::string& name, const LearnerConfig& cfg, X... expert
     fs::remove_all(dir);
   }
   fs::remove_all(reference);
+}
+template <class A, class E, class... X>
+void check_resume(const std::string& name, const LearnerConfig& cfg, X... expert) {
+  check_resume_with<A, E>(name, cfg, 1, expert...);
 }
 
 }  // namespace
@@ -175,6 +188,9 @@ TEST_CASE("an interrupted run resumes to the uninterrupted run's results: every 
     check_resume<Ppo<Discrete<3>, L8>, test::LookEnv>("ppo_discrete", cfg);
     check_resume<Ppo<Box<1>, L8>, test::HiddenGoalEnv>("ppo_continuous", cfg);
     check_resume<AdvOn<CrossEntropy, Discrete<3>, L8>, test::LookEnv>("adv_on", cfg, &test::look_expert);
+    // several environments stepped together: an interrupted rollout is collected again whole
+    check_resume_with<Ppo<Box<1>, L8>, test::HiddenGoalEnv>("ppo_envs", cfg, 3);
+    check_resume_with<AdvOn<CrossEntropy, Discrete<3>, L8>, test::LookEnv>("adv_on_envs", cfg, 4, &test::look_expert);
     LearnerConfig asymmetric = cfg;
     asymmetric.critic_input = CriticInput::history_and_state;
     check_resume<Learner<SquaredDistance, Box<1>, L8>, test::HiddenGoalEnv>("cosil_asymmetric", asymmetric, &goal_expert);

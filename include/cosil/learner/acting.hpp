@@ -5,12 +5,14 @@
 //   squashed Gaussian  continuous: tanh(m) (deterministic) or tanh(m + σ·ε), σ = exp(clamp(ℓ, −20, 2))
 //   deterministic tanh TD3: tanh of the output, whatever `deterministic` says (its exploration noise is a
 //                      rollout policy's job, cosil/train/rollout.hpp)
-// The acting state carries the memory and the previous action (the memory's next input, §3.1).
+// The acting state carries the memory and the previous action (the memory's next input, §3.1). act_steps acts for
+// several environments with one batched forward (the on-policy rollouts).
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <type_traits>
+#include <vector>
 
 #include "cosil/core/rng.hpp"
 #include "cosil/core/spaces.hpp"
@@ -53,7 +55,48 @@ template <class S, class Rnn>
 struct ActingWorkspace {
   ActorWorkspace<S, Rnn> actor;
   nn::Matrix<S> observation, scratch;
+  nn::Matrix<S> previous;        // act_steps: the K environments' previous actions
+  nn::RecurrentState<S> memory;  // and memories, side by side
 };
+
+/// The action of a policy head's outputs `out` (one column): argmax or a categorical sample (discrete), tanh(m) or
+/// tanh(m + σ·ε) (continuous), tanh of the output for TD3's head.
+template <ActionSpace Space, class Col>
+typename Space::Action choose_action(const Col& out, PolicyHead head, bool deterministic, Rng& rng) {
+  using S = typename Col::Scalar;
+  constexpr int dim = Space::size;
+  typename Space::Action a{};
+  if constexpr (Space::is_discrete) {
+    int best = 0;
+    if (deterministic) {
+      out.maxCoeff(&best);
+    } else {
+      const S mx = out.maxCoeff();
+      double total = 0;
+      for (int j = 0; j < dim; ++j) total += std::exp(static_cast<double>(out(j) - mx));
+      double u = rng.uniform() * total;
+      best = dim - 1;
+      for (int j = 0; j < dim; ++j) {
+        u -= std::exp(static_cast<double>(out(j) - mx));
+        if (u < 0) {
+          best = j;
+          break;
+        }
+      }
+    }
+    a = best;
+  } else {
+    for (int j = 0; j < dim; ++j) {
+      S u = out(j);
+      if (!deterministic && head == PolicyHead::squashed_gaussian) {
+        const S ls = std::clamp(out(dim + j), nn::SquashedGaussian<S>::log_std_min, nn::SquashedGaussian<S>::log_std_max);
+        u += std::exp(ls) * static_cast<S>(rng.normal());
+      }
+      a[static_cast<std::size_t>(j)] = static_cast<float>(std::tanh(u));
+    }
+  }
+  return a;
+}
 
 /// One step of `actor` on `observation` (any indexable sequence of numbers): advances `state`, returns the
 /// action and records it as the previous action.
@@ -65,40 +108,47 @@ typename Space::Action act_step(const Actor<S, Rnn>& actor, PolicyHead head, int
   nn::reserve_cols(ws.observation, observation_size, 1);
   for (int j = 0; j < observation_size; ++j) ws.observation(j, 0) = static_cast<S>(observation[static_cast<std::size_t>(j)]);
   actor.step(state.previous_action, ws.observation.leftCols(1), state.memory, ws.actor, ws.scratch);
-  const auto out = actor.output(ws.actor);
-  constexpr int dim = Space::size;
-  typename Space::Action a{};
-  if constexpr (Space::is_discrete) {
-    int best = 0;
-    if (deterministic) {
-      out.col(0).maxCoeff(&best);
-    } else {
-      const S mx = out.col(0).maxCoeff();
-      double total = 0;
-      for (int j = 0; j < dim; ++j) total += std::exp(static_cast<double>(out(j, 0) - mx));
-      double u = rng.uniform() * total;
-      best = dim - 1;
-      for (int j = 0; j < dim; ++j) {
-        u -= std::exp(static_cast<double>(out(j, 0) - mx));
-        if (u < 0) {
-          best = j;
-          break;
-        }
-      }
-    }
-    a = best;
-  } else {
-    for (int j = 0; j < dim; ++j) {
-      S u = out(j, 0);
-      if (!deterministic && head == PolicyHead::squashed_gaussian) {
-        const S ls = std::clamp(out(dim + j, 0), nn::SquashedGaussian<S>::log_std_min, nn::SquashedGaussian<S>::log_std_max);
-        u += std::exp(ls) * static_cast<S>(rng.normal());
-      }
-      a[static_cast<std::size_t>(j)] = static_cast<float>(std::tanh(u));
-    }
-  }
+  const auto a = choose_action<Space>(actor.output(ws.actor).col(0), head, deterministic, rng);
   set_previous_action(state, a);
   return a;
+}
+
+/// One step of `actor` for K environments at once — one batched forward (docs/algorithms.md §2.13, the on-policy
+/// rollouts): environment i's acting state `*states[i]`, observation `*observations[i]` and random stream
+/// `*rngs[i]`; writes `actions[i]`. Each state advances as act_step would advance it (up to the rounding of a K-wide
+/// product instead of a 1-wide one).
+template <ActionSpace Space, class S, class Rnn, class Observation>
+void act_steps(const Actor<S, Rnn>& actor, PolicyHead head, int observation_size, const std::vector<ActingState<S>*>& states,
+               const std::vector<const Observation*>& observations, bool deterministic, const std::vector<Rng*>& rngs,
+               std::vector<typename Space::Action>& actions, ActingWorkspace<S, Rnn>& ws) {
+  const int K = static_cast<int>(states.size());
+  require(K >= 1 && observations.size() == states.size() && rngs.size() == states.size(), "environments stepped together", K,
+          "need one state, observation and random stream each");
+  const int H = static_cast<int>(states.front()->memory.h.rows()), A = static_cast<int>(states.front()->previous_action.rows());
+  const bool cell = states.front()->memory.c.rows() > 0;
+  nn::reserve_cols(ws.observation, observation_size, K);
+  nn::reserve_cols(ws.previous, A, K);
+  ws.memory.h.resize(H, K);
+  ws.memory.c.resize(cell ? H : 0, cell ? K : 0);
+  for (int i = 0; i < K; ++i) {
+    const Observation& o = *observations[static_cast<std::size_t>(i)];
+    require(static_cast<int>(o.size()) == observation_size, "observation size", o.size(), "does not match the policy's observation size");
+    for (int j = 0; j < observation_size; ++j) ws.observation(j, i) = static_cast<S>(o[static_cast<std::size_t>(j)]);
+    const ActingState<S>& st = *states[static_cast<std::size_t>(i)];
+    ws.previous.col(i) = st.previous_action.col(0);
+    ws.memory.h.col(i) = st.memory.h.col(0);
+    if (cell) ws.memory.c.col(i) = st.memory.c.col(0);
+  }
+  actor.step(ws.previous.leftCols(K), ws.observation.leftCols(K), ws.memory, ws.actor, ws.scratch);
+  const auto out = actor.output(ws.actor);
+  actions.resize(static_cast<std::size_t>(K));
+  for (int i = 0; i < K; ++i) {
+    ActingState<S>& st = *states[static_cast<std::size_t>(i)];
+    st.memory.h.col(0) = ws.memory.h.col(i);
+    if (cell) st.memory.c.col(0) = ws.memory.c.col(i);
+    actions[static_cast<std::size_t>(i)] = choose_action<Space>(out.col(i), head, deterministic, *rngs[static_cast<std::size_t>(i)]);
+    set_previous_action(st, actions[static_cast<std::size_t>(i)]);
+  }
 }
 
 }  // namespace cosil

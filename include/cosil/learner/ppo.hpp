@@ -244,6 +244,15 @@ class PolicyOptimisation {
                                   observation, deterministic, rng, acting_);
   }
 
+  /// The training policy of several environments at once, one batched forward (the loop's `envs` > 1): sampled
+  /// actions for (*states[i], *observations[i]), with random stream *rngs[i].
+  template <class Observation>
+  void act_batch(const std::vector<ActingState*>& states, const std::vector<const Observation*>& observations,
+                 const std::vector<Rng*>& rngs, std::vector<Action>& actions) {
+    act_steps<ActionSpaceT>(actor_, discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian, shape_.size, states,
+                            observations, /*deterministic=*/false, rngs, actions, acting_);
+  }
+
   // ---- persistence ---------------------------------------------------------------------------------------
   void save_policy(const std::filesystem::path& path) const { nn::save_parameters(path, actor_params_); }
   void load_policy(const std::filesystem::path& path) { nn::load_parameters(path, actor_params_); }

@@ -17,6 +17,7 @@ struct TrainConfig {
   long env_steps = 0;             ///< N_total; 0 = L_max·(n_init + n_iter) (§3.6)
   double updates_per_step = 1.0;  ///< ρ
   int batch_episodes = 32;        ///< B
+  int envs = 1;                   ///< on-policy methods: environments stepped together while collecting a rollout
   long replay_capacity = 1'000'000;  ///< in transitions
   int eval_interval = 5;          ///< evaluate every this many iterations (§3.7)
   int eval_episodes = 20;         ///< K deterministic episodes
@@ -32,6 +33,7 @@ struct TrainConfig {
     require(env_steps >= 0, "env_steps", env_steps, "must be >= 0");
     require(std::isfinite(updates_per_step) && updates_per_step > 0, "updates_per_step", updates_per_step, "must be > 0");
     require(batch_episodes >= 1, "batch_episodes", batch_episodes, "must be >= 1");
+    require(envs >= 1 && envs <= 4096, "envs", envs, "must be in [1, 4096]");
     require(replay_capacity >= 1, "replay_capacity", replay_capacity, "must be >= 1");
     require(eval_interval >= 1, "eval_interval", eval_interval, "must be >= 1");
     require(eval_episodes >= 1, "eval_episodes", eval_episodes, "must be >= 1");
@@ -48,7 +50,8 @@ void visit_fields(C& c, V&& v) {
   v("iterations", c.iterations, "n_iter: iterations of one episode each");
   v("env_steps", c.env_steps, "N_total, the environment-step budget (0: limit x (warm-up + iterations))");
   v("updates_per_step", c.updates_per_step, "rho: gradient updates per collected environment step");
-  v("batch_episodes", c.batch_episodes, "B: episodes per batch (transitions for the Markovian methods)");
+  v("batch_episodes", c.batch_episodes, "B: episodes per batch (transitions for the Markovian methods; the rollout of the on-policy methods)");
+  v("envs", c.envs, "on-policy methods: environments stepped together, one batched forward per step");
   v("replay_capacity", c.replay_capacity, "replay capacity in transitions");
   v("eval_interval", c.eval_interval, "evaluate every this many iterations");
   v("eval_episodes", c.eval_episodes, "K deterministic evaluation episodes");

@@ -14,7 +14,8 @@
 //   progress.csv  one row per evaluation: env_step, episodes, updates, wall_s, eval_return, eval_success,
 //                 eval_length, then the agent's statistic_names (means over the updates since the previous
 //                 evaluation)
-//   summary.json  configuration, seed, final and best evaluation, wall time, updates/s, version, flags
+//   summary.json  configuration, seed, final and best evaluation, wall time (and the part spent collecting episodes),
+//                 updates/s, version, flags
 //   policy.cosil  the actor's parameters (deployable)
 //   checkpoint.cosil  everything the rest of the run depends on, every checkpoint_every iterations and at the end:
 //                 the agent's sections (networks, targets, optimiser moments, α, counters, random streams) and
@@ -35,6 +36,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <deque>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
@@ -80,6 +82,7 @@ struct TrainResult {
   Evaluation final_eval, best_eval;
   long env_steps = 0, episodes = 0, updates = 0;
   double wall_seconds = 0;
+  double collection_seconds = 0;  ///< of wall_seconds, this process's time collecting training episodes (acting, env steps)
   bool interrupted = false;
   std::string stopped;  ///< why the guard stopped the run (empty: it was not stopped)
 };
@@ -236,6 +239,17 @@ class Trainer {
     total_ = config_.env_steps > 0 ? config_.env_steps
                                    : static_cast<long>(limit_) * (config_.warmup_episodes + config_.iterations);
     learner_.reserve(config_.batch_episodes * (limit_ + 1));
+    if (config_.envs > 1) {
+      require(on_policy, "envs", config_.envs,
+              detail::concat("several environments are for the on-policy methods (ppo, adv-on); ", AgentT::method,
+                             " collects one episode per iteration"));
+      if constexpr (std::default_initializable<E>) {
+        for (int i = 1; i < config_.envs; ++i) slot_envs_.emplace_back();
+        for (int i = 1; i < config_.envs; ++i) slot_rngs_.emplace_back(config_.seed ^ (0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(i)));
+      } else {
+        require(false, "envs", config_.envs, "needs an environment type that can be default-constructed (one per slot)");
+      }
+    }
     if constexpr (on_policy)  // the rollout lives in replay_: an eviction would drop part of it
       require(config_.replay_capacity >= static_cast<long>(config_.batch_episodes) * limit_, "replay_capacity", config_.replay_capacity,
               detail::concat("is below one rollout of an on-policy method (batch_episodes x episode limit = ", config_.batch_episodes,
@@ -267,8 +281,12 @@ class Trainer {
     while (phase_ == Phase::iterating && !halted()) {
       if (!iteration_open_) {
         if (replay_.episodes() == 0 && env_steps_ >= total_) break;
-        while (static_cast<int>(replay_.episodes()) < config_.batch_episodes)
-          if (collect(false) == 0) return;  // dropped (interrupted, or a non-finite observation stopped the run)
+        if (config_.envs > 1) {
+          if (!collect_rollout()) return;  // dropped whole (interrupted), or stopped by a non-finite observation
+        } else {
+          while (static_cast<int>(replay_.episodes()) < config_.batch_episodes)
+            if (collect(false) == 0) return;  // dropped (interrupted, or a non-finite observation stopped the run)
+        }
         learner_.set_progress(env_steps_, total_);
         pending_updates_ = 1;
         iteration_open_ = true;
@@ -283,6 +301,102 @@ class Trainer {
     }
   }
 
+  /// The random stream of environment slot i of a rollout with envs > 1: slot 0 is the loop's own (rng_), slot i
+  /// its own stream, seeded from the run's seed and i.
+  Rng& slot_rng(int i) { return i == 0 ? rng_ : slot_rngs_[static_cast<std::size_t>(i - 1)]; }
+  E& slot_env(int i) {
+    if constexpr (std::default_initializable<E>) return i == 0 ? env_ : slot_envs_[static_cast<std::size_t>(i - 1)];
+    else return env_;
+  }
+
+  /// One rollout of B whole episodes from `envs` environments stepped together, one batched forward of the training
+  /// policy per step (Agent::act_batch): each slot plays episodes with its own environment and random stream while
+  /// episodes remain to be started; episodes enter the rollout in the order they end (deterministic for a fixed
+  /// `envs`). An interrupted rollout is dropped whole — every stream, the step and episode counts put back — so a
+  /// resumed run collects it again exactly. False when dropped or when a non-finite observation stopped the run.
+  bool collect_rollout() {
+    if constexpr (requires(std::vector<typename AgentT::ActingState*> st, std::vector<const observation_t<E>*> o,
+                           std::vector<Rng*> r, std::vector<action_t<E>> a) { learner_.act_batch(st, o, r, a); }) {
+      const CollectionTimer timer{collect_seconds_};
+      const int N = config_.envs, B = config_.batch_episodes;
+      const Rng rng_before = rng_;
+      const std::vector<Rng> slots_before = slot_rngs_;
+      const long steps_before = env_steps_, episodes_before = episodes_;
+      struct Slot {
+        bool active = false;
+        int steps = 0;
+        observation_t<E> obs{};
+        typename AgentT::ActingState state;
+        EpisodeT episode;
+      };
+      std::vector<Slot> slots(static_cast<std::size_t>(N));
+      int started = 0, finished = 0;
+      const auto begin = [&](int i) {
+        Slot& sl = slots[static_cast<std::size_t>(i)];
+        sl.obs = slot_env(i).reset(slot_rng(i));
+        if (!environment_sound(sl.obs, 0.0, 0)) return false;
+        sl.episode.begin(sl.obs, labels_(slot_env(i)));
+        sl.state = learner_.initial_state();
+        sl.steps = 0;
+        sl.active = true;
+        ++started;
+        return true;
+      };
+      for (int i = 0; i < std::min(N, B); ++i)
+        if (!begin(i)) return false;
+      std::vector<typename AgentT::ActingState*> states;
+      std::vector<const observation_t<E>*> observations;
+      std::vector<Rng*> rngs;
+      std::vector<int> active;
+      std::vector<action_t<E>> actions;
+      while (finished < B) {
+        if (detail::interrupt_flag().load()) {  // give everything back: the rollout is collected again on resume
+          rng_ = rng_before;
+          slot_rngs_ = slots_before;
+          env_steps_ = steps_before;
+          episodes_ = episodes_before;
+          replay_.clear();
+          return false;
+        }
+        states.clear();
+        observations.clear();
+        rngs.clear();
+        active.clear();
+        for (int i = 0; i < N; ++i) {
+          Slot& sl = slots[static_cast<std::size_t>(i)];
+          if (!sl.active) continue;
+          active.push_back(i);
+          states.push_back(&sl.state);
+          observations.push_back(&sl.obs);
+          rngs.push_back(&slot_rng(i));
+        }
+        learner_.act_batch(states, observations, rngs, actions);
+        for (std::size_t k = 0; k < active.size(); ++k) {
+          const int i = active[k];
+          Slot& sl = slots[static_cast<std::size_t>(i)];
+          const auto st = slot_env(i).step(actions[k]);
+          ++sl.steps;
+          if (!environment_sound(st.observation, st.reward, sl.steps)) return false;
+          sl.episode.record(actions[k], st.reward, st.terminated, st.observation, labels_(slot_env(i)));
+          sl.obs = st.observation;
+          if (st.done() || sl.steps >= limit_) {
+            sl.episode.success = st.success;
+            replay_.add(sl.episode);
+            env_steps_ += sl.steps;
+            ++episodes_;
+            ++finished;
+            sl.active = false;
+            if (started < B && !begin(i)) return false;
+          }
+        }
+      }
+      return true;
+    } else {
+      require(false, "envs", config_.envs, "this method acts in one environment at a time (no act_batch)");
+      return false;
+    }
+  }
+
   /// The true state's features after reset() or step(), for an asymmetric critic.
   void record_state() {
     if constexpr (FeaturedEnv<E>)
@@ -294,7 +408,15 @@ class Trainer {
   /// One episode (uniform-random or the agent's training policy), stored whole; returns its length, or 0 when it
   /// was dropped: interrupted (its random draws are given back, so that a resumed run collects it again exactly)
   /// or stopped by a non-finite observation or reward.
+  /// Adds the wall time of its scope to collect_seconds_ (TrainResult::collection_seconds).
+  struct CollectionTimer {
+    double& total;
+    double start = now();
+    ~CollectionTimer() { total += now() - start; }
+  };
+
   int collect(bool random) {
+    const CollectionTimer timer{collect_seconds_};
     const Rng before = rng_;
     auto obs = env_.reset(rng_);
     if (!environment_sound(obs, 0.0, 0)) return 0;
@@ -449,6 +571,7 @@ class Trainer {
     j << "  \"seed\": " << config_.seed << ",\n  \"threads\": " << nn::num_threads() << ",\n  \"env_steps_budget\": " << total_
       << ",\n  \"env_steps\": " << result_.env_steps << ",\n  \"episodes\": " << result_.episodes << ",\n  \"updates\": " << result_.updates
       << ",\n  \"wall_seconds\": " << detail::format_double(wall)
+      << ",\n  \"collection_wall_seconds\": " << detail::format_double(result_.collection_seconds)
       << ",\n  \"updates_per_second\": " << detail::format_double(wall > 0 ? result_.updates / wall : 0.0)
       << ",\n  \"env_steps_per_second\": " << detail::format_double(wall > 0 ? result_.env_steps / wall : 0.0)
       << ",\n  \"replay_bytes_per_transition\": " << detail::format_double(replay_.bytes_per_transition())
@@ -464,6 +587,7 @@ class Trainer {
     result_.episodes = episodes_;
     result_.updates = updates_;
     result_.wall_seconds = wall_seconds;
+    result_.collection_seconds = collect_seconds_;
   }
 
   /// policy.cosil, then checkpoint.cosil: the agent's sections (Agent::write_checkpoint) and the loop's, written
@@ -486,6 +610,7 @@ class Trainer {
     io::Bytes& random = w.section("train.random");
     put_rng(random, rng_);
     put_rng(random, eval_rng_);
+    for (const Rng& r : slot_rngs_) put_rng(random, r);  // envs > 1: the slots' streams
     io::Bytes& rows = w.section("train.rows");
     rows.put_le<std::uint64_t>(result_.evaluations.size());
     for (const auto& e : result_.evaluations) put_evaluation(rows, e);
@@ -588,6 +713,8 @@ class Trainer {
     Rng rng, eval_rng;
     get_rng(random, rng);
     get_rng(random, eval_rng);
+    std::vector<Rng> slot_rngs(slot_rngs_.size());
+    for (Rng& s : slot_rngs) get_rng(random, s);
     random.expect_end();
     io::Reader rows = r.section("train.rows");
     const auto count = rows.get_count(60, "evaluation rows");  // a row takes at least 60 bytes
@@ -612,6 +739,7 @@ class Trainer {
     sums_ = sums;
     rng_ = rng;
     eval_rng_ = eval_rng;
+    slot_rngs_ = std::move(slot_rngs);
     result_.evaluations = std::move(evaluations);
     result_.final_eval = final_eval;
     result_.best_eval = best_eval;
@@ -640,6 +768,9 @@ class Trainer {
   EpisodeT episode_;
   EpisodeBatch<typename AgentT::Scalar> batch_;
   std::vector<std::size_t> all_episodes_;  // the on-policy rollout's indices
+  double collect_seconds_ = 0;             // this process's (not restored on resume: a timing, not a result)
+  std::deque<E> slot_envs_;                // envs > 1: the environments of slots 1 … N−1 (a deque: E need not move)
+  std::vector<Rng> slot_rngs_;             // and their random streams
   TrainResult result_;
   // the schedule's position (what a checkpoint holds besides the agent, the replay and the random streams)
   enum class Phase : std::uint8_t { warmup, warmup_updates, iterating, finished };
