@@ -1,0 +1,29 @@
+# cosil plot: redraw with  gnuplot results-on-policy-car-flag.png.gp
+set terminal pngcairo size 1120,358 font "DejaVu Sans,10" noenhanced
+set output "results-on-policy-car-flag.png"
+set grid
+set key noenhanced font ",8"
+set multiplot layout 1,2 title "Car-Flag: PPO (GRU) and ADV-On (LSTM), 40,000 steps, 4 seeds"
+set title "car-flag"
+set xlabel "environment steps"
+set ylabel "success rate"
+set key below left horizontal maxcols 2
+set yrange [-0.02:1.02]
+plot "results-on-policy-car-flag.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#1f77b4" fs transparent solid 0.18 noborder notitle, \
+     '' index 0 using 1:2 with lines lw 2 lc rgb "#1f77b4" title "adv-on (4 seeds)", \
+     "results-on-policy-car-flag.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#d62728" fs transparent solid 0.18 noborder notitle, \
+     '' index 1 using 1:2 with lines lw 2 lc rgb "#d62728" title "ppo, memory gru (4 seeds)", \
+     0.42 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
+     0.115 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
+set title "car-flag"
+set xlabel "environment steps"
+set ylabel "return"
+set key below left horizontal maxcols 2
+set autoscale y
+plot "results-on-policy-car-flag.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#1f77b4" fs transparent solid 0.18 noborder notitle, \
+     '' index 2 using 1:2 with lines lw 2 lc rgb "#1f77b4" title "adv-on (4 seeds)", \
+     "results-on-policy-car-flag.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#d62728" fs transparent solid 0.18 noborder notitle, \
+     '' index 3 using 1:2 with lines lw 2 lc rgb "#d62728" title "ppo, memory gru (4 seeds)", \
+     0.056 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
+     -1.532 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
+unset multiplot
