@@ -199,7 +199,7 @@ class PolicyOptimisation {
     {
       const auto out = actor_.output(actor_ws_);
       for (int c = 0; c < n0; ++c)
-        old_log_probs_(0, c) = static_cast<S>(log_prob(out.col(b.now[static_cast<std::size_t>(c)]), b, c, nullptr).log_prob);
+        old_log_probs_(0, c) = static_cast<S>(log_prob(out.col(b.now[static_cast<std::size_t>(c)]), b, c).log_prob);
     }
     normalise_advantages(n0);
     // 2. epochs of minibatches of whole episodes
@@ -293,8 +293,16 @@ class PolicyOptimisation {
     double policy = 0, value = 0, entropy = 0, kl = 0, clipped = 0, grad_norm = 0, imitation = 0, auxiliary = 0, weight = 0;
     int steps = 0;
   };
+  /// log π(a|h), H(π(·|h)) and their gradients with respect to the head's outputs.
   struct LogProb {
+    static constexpr int outputs = discrete ? action_dim : 2 * action_dim;
     double log_prob = 0, entropy = 0;
+    std::array<double, outputs> d_log_prob{}, d_entropy{};
+    /// Adds g_lp·∂log π/∂z + g_h·∂H/∂z to column `col` of `d`.
+    void add_gradient(nn::Matrix<S>& d, int col, double g_lp, double g_h) const {
+      for (int j = 0; j < outputs; ++j)
+        d(j, col) += static_cast<S>(g_lp * d_log_prob[static_cast<std::size_t>(j)] + g_h * d_entropy[static_cast<std::size_t>(j)]);
+    }
   };
 
   static std::string identity() {
@@ -309,11 +317,9 @@ class PolicyOptimisation {
     return all;
   }
 
-  /// log π(a_c | h) and H(π(·| h)) from the head's outputs `z` at transition c's observation; with `grad`, adds
-  /// g_lp·∂log π/∂z + g_h·∂H/∂z to its column `col`.
+  /// log π(a_c | h), H(π(·| h)) and their gradients from the head's outputs `z` at transition c's observation.
   template <class Col>
-  LogProb log_prob(const Col& z, const EpisodeBatch<S>& b, int c, nn::Matrix<S>* grad, int col = 0, double g_lp = 0,
-                   double g_h = 0) const {
+  LogProb log_prob(const Col& z, const EpisodeBatch<S>& b, int c) const {
     LogProb r;
     if constexpr (discrete) {
       const int a = b.action_index[static_cast<std::size_t>(c)];
@@ -328,27 +334,28 @@ class PolicyOptimisation {
         r.entropy -= std::exp(lp[static_cast<std::size_t>(j)]) * lp[static_cast<std::size_t>(j)];
       }
       r.log_prob = lp[static_cast<std::size_t>(a)];
-      if (grad)
-        for (int j = 0; j < action_dim; ++j) {
-          const double p = std::exp(lp[static_cast<std::size_t>(j)]);
-          // ∂log π(a)/∂z_j = [j = a] − π_j;  ∂H/∂z_j = −π_j (log π_j + H)
-          (*grad)(j, col) += static_cast<S>(g_lp * ((j == a ? 1.0 : 0.0) - p) - g_h * p * (lp[static_cast<std::size_t>(j)] + r.entropy));
-        }
+      for (int j = 0; j < action_dim; ++j) {
+        const auto i = static_cast<std::size_t>(j);
+        const double p = std::exp(lp[i]);
+        // ∂log π(a)/∂z_j = [j = a] − π_j;  ∂H/∂z_j = −π_j (log π_j + H)
+        r.d_log_prob[i] = (j == a ? 1.0 : 0.0) - p;
+        r.d_entropy[i] = -p * (lp[i] + r.entropy);
+      }
     } else {
       constexpr double half_log_2pi = 0.91893853320467274178;
       constexpr double lo = nn::SquashedGaussian<double>::log_std_min, hi = nn::SquashedGaussian<double>::log_std_max;
       constexpr double edge = 1.0 - 1e-6;
       for (int j = 0; j < action_dim; ++j) {
+        const auto i = static_cast<std::size_t>(j), il = static_cast<std::size_t>(action_dim + j);
         const double u = std::atanh(std::clamp(static_cast<double>(b.actions(j, c)), -edge, edge));
         const double mean = static_cast<double>(z(j)), raw = static_cast<double>(z(action_dim + j));
         const double ls = std::clamp(raw, lo, hi), sigma = std::exp(ls), x = (u - mean) / sigma;
         r.log_prob += -0.5 * x * x - ls - half_log_2pi;
         r.entropy += ls + 0.5 + half_log_2pi;
-        if (grad) {
-          const double inside = (raw >= lo && raw <= hi) ? 1.0 : 0.0;  // clamp passes the gradient inside [lo, hi]
-          (*grad)(j, col) += static_cast<S>(g_lp * x / sigma);
-          (*grad)(action_dim + j, col) += static_cast<S>(inside * (g_lp * (x * x - 1.0) + g_h));
-        }
+        const double inside = (raw >= lo && raw <= hi) ? 1.0 : 0.0;  // clamp passes the gradient inside [lo, hi]
+        r.d_log_prob[i] = x / sigma;
+        r.d_log_prob[il] = inside * (x * x - 1.0);
+        r.d_entropy[il] = inside;
       }
     }
     return r;
@@ -385,12 +392,12 @@ class PolicyOptimisation {
       const int k = mb.now[static_cast<std::size_t>(c)], from = transition_of_[static_cast<std::size_t>(c)];
       const double adv = static_cast<double>(advantages_(0, from)), old_lp = static_cast<double>(old_log_probs_(0, from));
       const double rl = imitates ? 1.0 - static_cast<double>(weight_(0, c)) : 1.0;  // ADV-On's 1 − w_t
-      const LogProb lp = log_prob(out.col(k), mb, c, nullptr);
+      const LogProb lp = log_prob(out.col(k), mb, c);
       const double ratio = std::exp(lp.log_prob - old_lp);
       const double surrogate = std::min(ratio * adv, std::clamp(ratio, 1 - eps, 1 + eps) * adv);
       // the unclipped term is the minimum, or ρ is inside the range (where both terms agree)
       const bool active = adv >= 0 ? ratio < 1 + eps : ratio > 1 - eps;
-      log_prob(out.col(k), mb, c, &actor_ws_.d_out, k, active ? -rl * ratio * adv * inv_n : 0.0, -rl * ce * inv_n);
+      lp.add_gradient(actor_ws_.d_out, k, active ? -rl * ratio * adv * inv_n : 0.0, -rl * ce * inv_n);
       policy -= rl * surrogate;
       entropy += lp.entropy;
       kl += old_lp - lp.log_prob;
