@@ -17,6 +17,7 @@ Everything in float64. Parameters are written under cosil's names and shapes (Li
 """
 import math
 import os
+import sys
 
 import numpy as np
 import torch
@@ -137,7 +138,9 @@ class Critic(nn.Module):
         return d
 
 
-def make_episodes(g, A, discrete, asym=False):
+def make_episodes(g, A, discrete, asym=False, behaviour=False):
+    """behaviour=True (continuous on-policy): each action is tanh(u) of a recorded pre-squash sample u ("u"), drawn
+    wide enough (N(0, 2^2)) that some actions are close to saturation."""
     eps_data = []
     for T in LENGTHS:
         e = {"o": torch.randn(T + 1, OBS, generator=g), "r": torch.randn(T, generator=g),
@@ -148,7 +151,11 @@ def make_episodes(g, A, discrete, asym=False):
             e["a"] = torch.eye(A)[e["a_idx"]]
             e["mu"] = torch.eye(A)[e["mu_idx"]]
         else:
-            e["a"] = torch.rand(T, A, generator=g) * 2 - 1
+            if behaviour:
+                e["u"] = (torch.randn(T, A, generator=g) * 2).float().double()
+                e["a"] = torch.tanh(e["u"])
+            else:
+                e["a"] = torch.rand(T, A, generator=g) * 2 - 1
             e["mu"] = torch.rand(T + 1, A, generator=g) * 2 - 1
             e["eps"] = torch.randn(T + 1, A, generator=g)
         if asym:  # the true state's features at every observation
@@ -161,7 +168,7 @@ def make_episodes(g, A, discrete, asym=False):
         eps_data.append(e)
     arrays = {}
     for k, e in enumerate(eps_data):
-        for key in ("o", "r", "d", "a", "mu", "eps", "a_idx", "mu_idx", "s"):
+        for key in ("o", "r", "d", "a", "u", "mu", "eps", "a_idx", "mu_idx", "s"):
             if key in e:
                 arrays[f"episode{k}.{key}"] = e[key].reshape(e[key].shape[0], -1)
     return eps_data, arrays
@@ -429,7 +436,7 @@ def ppo_case(name, discrete, seed, advisor=False):
         aux = mlp(H + EO, A if discrete else 2 * A)
         modules.append(aux)
     randomise(g, modules)
-    eps_data, arrays = make_episodes(g, A, discrete)
+    eps_data, arrays = make_episodes(g, A, discrete, behaviour=not discrete)
     named = dict(actor.named("actor"))
     named.update(value.named("value"))
     if advisor:
@@ -454,7 +461,7 @@ def ppo_case(name, discrete, seed, advisor=False):
             logp_all = torch.log_softmax(x, -1)
             return logp_all.gather(1, e["a_idx"].view(-1, 1)).squeeze(1), -(logp_all.exp() * logp_all).sum(-1)
         mean, ls = x[:, :A], torch.clamp(x[:, A:], -20.0, 2.0)
-        u = torch.atanh(torch.clamp(e["a"], -(1 - 1e-6), 1 - 1e-6))
+        u = e["u"]  # the recorded pre-squash sample, not atanh(a)
         lp = (-0.5 * ((u - mean) / ls.exp()) ** 2 - ls - 0.5 * math.log(2 * math.pi)).sum(-1)
         return lp, (ls + 0.5 + 0.5 * math.log(2 * math.pi)).sum(-1)
 
@@ -525,29 +532,39 @@ TD3_TARGET_NOISE, TD3_NOISE_CLIP = 0.2, 0.5
 BC_WEIGHT, ADVISOR_ALPHA = 0.3, 2.0  # not the defaults 0.5 and 20: a fixture must tell the two terms apart
 
 if __name__ == "__main__":
+    # every fixture, or only those named on the command line (e.g. `make_update_fixtures.py ppo_continuous`): the
+    # others stay byte for byte as committed (threaded BLAS sums can move their last digit from run to run)
+    cases = {
+        "cosil_discrete": lambda: case("cosil_discrete", discrete=True, cosil=True, seed=1),
+        "cosil_continuous": lambda: case("cosil_continuous", discrete=False, cosil=True, seed=2),
+        "sac_continuous": lambda: case("sac_continuous", discrete=False, cosil=False, seed=3),
+        "sac_discrete": lambda: case("sac_discrete", discrete=True, cosil=False, seed=4),
+        "cosil_discrete_kl": lambda: case("cosil_discrete_kl", discrete=True, cosil=True, seed=5, reg="kl"),
+        "cosil_discrete_tv": lambda: case("cosil_discrete_tv", discrete=True, cosil=True, seed=6, reg="tv"),
+        "cosil_continuous_markov": lambda: case("cosil_continuous_markov", discrete=False, cosil=True, seed=7, markov=True),
+        "td3": lambda: td3_case("td3", seed=8),
+        "td3_markov": lambda: td3_case("td3_markov", seed=9, markov=True),
+        "dagger_discrete": lambda: dagger_case("dagger_discrete", discrete=True, seed=10),
+        "dagger_continuous": lambda: dagger_case("dagger_continuous", discrete=False, seed=11),
+        "bc_sac_discrete": lambda: case("bc_sac_discrete", discrete=True, cosil=False, seed=12, hybrid="bc+sac"),
+        "bc_sac_continuous": lambda: case("bc_sac_continuous", discrete=False, cosil=False, seed=13, hybrid="bc+sac"),
+        "bc2sac_discrete": lambda: case("bc2sac_discrete", discrete=True, cosil=False, seed=14, hybrid="bc2sac"),
+        "bc2sac_continuous": lambda: case("bc2sac_continuous", discrete=False, cosil=False, seed=15, hybrid="bc2sac"),
+        "adv_off_discrete": lambda: case("adv_off_discrete", discrete=True, cosil=False, seed=16, hybrid="adv"),
+        "adv_off_continuous": lambda: case("adv_off_continuous", discrete=False, cosil=False, seed=17, hybrid="adv"),
+        "cosil_continuous_reference": lambda: case("cosil_continuous_reference", discrete=False, cosil=True, seed=18, reference=True),
+        "cosil_continuous_asymmetric": lambda: case("cosil_continuous_asymmetric", discrete=False, cosil=True, seed=19, asym=True),
+        "sac_discrete_asymmetric": lambda: case("sac_discrete_asymmetric", discrete=True, cosil=False, seed=20, asym=True),
+        "td3_asymmetric": lambda: td3_case("td3_asymmetric", seed=21, asym=True),
+        "ppo_discrete": lambda: ppo_case("ppo_discrete", discrete=True, seed=22),
+        "ppo_continuous": lambda: ppo_case("ppo_continuous", discrete=False, seed=23),
+        "adv_on_discrete": lambda: ppo_case("adv_on_discrete", discrete=True, seed=24, advisor=True),
+        "adv_on_continuous": lambda: ppo_case("adv_on_continuous", discrete=False, seed=25, advisor=True),
+    }
+    unknown = [n for n in sys.argv[1:] if n not in cases]
+    if unknown:
+        sys.exit(f"unknown fixture(s) {', '.join(unknown)}; known: {', '.join(cases)}")
     os.makedirs(OUT, exist_ok=True)
-    case("cosil_discrete", discrete=True, cosil=True, seed=1)
-    case("cosil_continuous", discrete=False, cosil=True, seed=2)
-    case("sac_continuous", discrete=False, cosil=False, seed=3)
-    case("sac_discrete", discrete=True, cosil=False, seed=4)
-    case("cosil_discrete_kl", discrete=True, cosil=True, seed=5, reg="kl")
-    case("cosil_discrete_tv", discrete=True, cosil=True, seed=6, reg="tv")
-    case("cosil_continuous_markov", discrete=False, cosil=True, seed=7, markov=True)
-    td3_case("td3", seed=8)
-    td3_case("td3_markov", seed=9, markov=True)
-    dagger_case("dagger_discrete", discrete=True, seed=10)
-    dagger_case("dagger_continuous", discrete=False, seed=11)
-    case("bc_sac_discrete", discrete=True, cosil=False, seed=12, hybrid="bc+sac")
-    case("bc_sac_continuous", discrete=False, cosil=False, seed=13, hybrid="bc+sac")
-    case("bc2sac_discrete", discrete=True, cosil=False, seed=14, hybrid="bc2sac")
-    case("bc2sac_continuous", discrete=False, cosil=False, seed=15, hybrid="bc2sac")
-    case("adv_off_discrete", discrete=True, cosil=False, seed=16, hybrid="adv")
-    case("adv_off_continuous", discrete=False, cosil=False, seed=17, hybrid="adv")
-    case("cosil_continuous_reference", discrete=False, cosil=True, seed=18, reference=True)
-    case("cosil_continuous_asymmetric", discrete=False, cosil=True, seed=19, asym=True)
-    case("sac_discrete_asymmetric", discrete=True, cosil=False, seed=20, asym=True)
-    td3_case("td3_asymmetric", seed=21, asym=True)
-    ppo_case("ppo_discrete", discrete=True, seed=22)
-    ppo_case("ppo_continuous", discrete=False, seed=23)
-    ppo_case("adv_on_discrete", discrete=True, seed=24, advisor=True)
-    ppo_case("adv_on_continuous", discrete=False, seed=25, advisor=True)
+    for name, make in cases.items():
+        if len(sys.argv) == 1 or name in sys.argv[1:]:
+            make()

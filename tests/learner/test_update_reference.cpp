@@ -81,6 +81,8 @@ void fixture_batch(const test::Fixture& fx, EpisodeBatch<S>& batch, nn::Matrix<S
     state(0);
     for (int t = 0; t < T; ++t) {
       ep.record(action("a", t), r(t, 0), d(t, 0) > 0.5, {static_cast<float>(o(t + 1, 0)), static_cast<float>(o(t + 1, 1))}, action("mu", t + 1));
+      if constexpr (!discrete)  // the on-policy cases' pre-squash samples u_t (a_t = tanh(u_t))
+        if (fx.has(p + "u")) ep.record_behaviour(Eigen::Matrix<double, 1, 1>{fx[p + "u"](t, 0)});
       state(t + 1);
     }
     replay.add(ep);

@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "cosil/replay/episode_replay.hpp"
 
 using namespace cosil;
@@ -112,4 +114,70 @@ TEST_CASE("replay: continuous actions and float observations round-trip", "[repl
   CHECK(b.actions(0, 0) == 0.1f);
   CHECK(b.rewards(0, 0) == 1.5f);
   CHECK(b.terminals(0, 0) == 1.0f);
+}
+
+TEST_CASE("replay: the on-policy pre-squash samples travel with their transitions, through packing and checkpoints",
+          "[replay][ppo]") {
+  using R = EpisodeReplay<ObservationSpace<float, 1>, Box<2>>;
+  R replay(100);
+  const auto episode = [](int id, int T) {  // u_t = (id + t, −(id + t) − 0.5); a_t = tanh(u_t) saturates in float
+    R::EpisodeT e;
+    e.begin({0.0f}, {0.0f, 0.0f});
+    for (int t = 0; t < T; ++t) {
+      const float u0 = static_cast<float>(10 * id + t), u1 = -u0 - 0.5f;
+      e.record({std::tanh(u0), std::tanh(u1)}, 0.0, false, {static_cast<float>(t + 1)}, {0.0f, 0.0f});
+      e.record_behaviour(Eigen::Vector2f(u0, u1));
+    }
+    return e;
+  };
+  replay.add(episode(1, 3));
+  replay.add(episode(2, 5));
+  REQUIRE(replay.has_behaviour());
+  EpisodeBatch<double> b;
+  replay.pack_episodes({0, 1}, b);
+  REQUIRE(b.behaviour.rows() == 2);
+  int checked = 0;
+  for (int r = 0; r < 2; ++r) {
+    const int id = b.layout.original(r) + 1;
+    for (int t = 0; t + 1 < b.layout.sorted_length(r); ++t) {
+      const int c = b.layout.column(t + 1, r) - b.layout.batch_size(0);
+      CHECK(b.behaviour(0, c) == 10 * id + t);
+      CHECK(b.behaviour(1, c) == -(10 * id + t) - 0.5);
+      if (10 * id + t >= 10) CHECK(b.actions(0, c) == 1.0);  // the action alone could not give u back
+      ++checked;
+    }
+  }
+  CHECK(checked == 8);
+  // PPO's minibatches carry them along
+  EpisodeBatch<double> mb;
+  std::vector<int> from, lengths;
+  gather_episodes(b, {1}, mb, from, lengths);
+  REQUIRE(mb.behaviour.rows() == 2);
+  for (int c = 0; c < mb.transitions; ++c) CHECK(mb.behaviour.col(c) == b.behaviour.col(from[static_cast<std::size_t>(c)]));
+  // a checkpoint's two records give them back; without the second the episodes have none
+  io::Bytes main, behaviour;
+  replay.save(main);
+  replay.save_behaviour(behaviour);
+  R restored(100);
+  io::Reader rm{main.data, 0, "replay"}, rb{behaviour.data, 0, "behaviour"};
+  restored.load(rm);
+  CHECK_FALSE(restored.has_behaviour());
+  restored.load_behaviour(rb);
+  REQUIRE(restored.has_behaviour());
+  EpisodeBatch<double> b2;
+  restored.pack_episodes({0, 1}, b2);
+  CHECK(b2.behaviour == b.behaviour);
+  // a record for another number of episodes is refused
+  R other(100);
+  other.add(episode(1, 3));
+  io::Reader rb2{behaviour.data, 0, "behaviour"};
+  CHECK_THROWS_WITH(other.load_behaviour(rb2), Catch::Contains("behaviour samples of 2 episodes, the buffer holds 1"));
+  // every episode records them, or none does; and |A| per transition
+  R::EpisodeT plain;
+  plain.begin({0.0f}, {0.0f, 0.0f});
+  plain.record({0.0f, 0.0f}, 0.0, false, {1.0f}, {0.0f, 0.0f});
+  CHECK_THROWS_WITH(replay.add(plain), Catch::Contains("episode behaviour samples = 0"));
+  R::EpisodeT short_one = episode(3, 2);
+  short_one.behaviour.pop_back();
+  CHECK_THROWS_WITH(replay.add(short_one), Catch::Contains("episode behaviour samples = 3"));
 }

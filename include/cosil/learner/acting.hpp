@@ -5,8 +5,10 @@
 //   squashed Gaussian  continuous: tanh(m) (deterministic) or tanh(m + σ·ε), σ = exp(clamp(ℓ, −20, 2))
 //   deterministic tanh TD3: tanh of the output, whatever `deterministic` says (its exploration noise is a
 //                      rollout policy's job, cosil/train/rollout.hpp)
-// The acting state carries the memory and the previous action (the memory's next input, §3.1). act_steps acts for
-// several environments with one batched forward (the on-policy rollouts).
+// The acting state carries the memory and the previous action (the memory's next input, §3.1), and for continuous
+// actions the pre-squash value u of the last action (a = tanh(u)): the on-policy methods' likelihood ratio needs u,
+// which cannot be read back from a saturated a (§2.13). act_steps acts for several environments with one batched
+// forward (the on-policy rollouts).
 #pragma once
 
 #include <algorithm>
@@ -24,11 +26,13 @@ namespace cosil {
 /// The kind of output layer a policy has.
 enum class PolicyHead { categorical, squashed_gaussian, deterministic_tanh };
 
-/// The state carried step by step while acting: the memory and the previous action (zero at k = 0).
+/// The state carried step by step while acting: the memory, the previous action (zero at k = 0) and, continuous
+/// actions only, the pre-squash value u of the last action chosen (m + σ·ε when sampled, m when deterministic).
 template <class S>
 struct ActingState {
   nn::RecurrentState<S> memory;
   nn::Matrix<S> previous_action;
+  nn::Matrix<S> sample;
 };
 
 template <class S>
@@ -60,9 +64,10 @@ struct ActingWorkspace {
 };
 
 /// The action of a policy head's outputs `out` (one column): argmax or a categorical sample (discrete), tanh(m) or
-/// tanh(m + σ·ε) (continuous), tanh of the output for TD3's head.
+/// tanh(m + σ·ε) (continuous), tanh of the output for TD3's head. Continuous: `sample` (|A| × 1) receives u.
 template <ActionSpace Space, class Col>
-typename Space::Action choose_action(const Col& out, PolicyHead head, bool deterministic, Rng& rng) {
+typename Space::Action choose_action(const Col& out, PolicyHead head, bool deterministic, Rng& rng,
+                                     nn::Matrix<typename Col::Scalar>& sample) {
   using S = typename Col::Scalar;
   constexpr int dim = Space::size;
   typename Space::Action a{};
@@ -86,12 +91,14 @@ typename Space::Action choose_action(const Col& out, PolicyHead head, bool deter
     }
     a = best;
   } else {
+    sample.resize(dim, 1);
     for (int j = 0; j < dim; ++j) {
       S u = out(j);
       if (!deterministic && head == PolicyHead::squashed_gaussian) {
         const S ls = std::clamp(out(dim + j), nn::SquashedGaussian<S>::log_std_min, nn::SquashedGaussian<S>::log_std_max);
         u += std::exp(ls) * static_cast<S>(rng.normal());
       }
+      sample(j, 0) = u;
       a[static_cast<std::size_t>(j)] = static_cast<float>(std::tanh(u));
     }
   }
@@ -108,7 +115,7 @@ typename Space::Action act_step(const Actor<S, Rnn>& actor, PolicyHead head, int
   nn::reserve_cols(ws.observation, observation_size, 1);
   for (int j = 0; j < observation_size; ++j) ws.observation(j, 0) = static_cast<S>(observation[static_cast<std::size_t>(j)]);
   actor.step(state.previous_action, ws.observation.leftCols(1), state.memory, ws.actor, ws.scratch);
-  const auto a = choose_action<Space>(actor.output(ws.actor).col(0), head, deterministic, rng);
+  const auto a = choose_action<Space>(actor.output(ws.actor).col(0), head, deterministic, rng, state.sample);
   set_previous_action(state, a);
   return a;
 }
@@ -146,7 +153,8 @@ void act_steps(const Actor<S, Rnn>& actor, PolicyHead head, int observation_size
     ActingState<S>& st = *states[static_cast<std::size_t>(i)];
     st.memory.h.col(0) = ws.memory.h.col(i);
     if (cell) st.memory.c.col(0) = ws.memory.c.col(i);
-    actions[static_cast<std::size_t>(i)] = choose_action<Space>(out.col(i), head, deterministic, *rngs[static_cast<std::size_t>(i)]);
+    actions[static_cast<std::size_t>(i)] =
+        choose_action<Space>(out.col(i), head, deterministic, *rngs[static_cast<std::size_t>(i)], st.sample);
     set_previous_action(st, actions[static_cast<std::size_t>(i)]);
   }
 }

@@ -23,8 +23,9 @@
 // network of the same shape with one output, its own memory (no sharing, as for the critics of §3.2).
 // Continuous actions: a = tanh(u), u ~ N(m, σ²) per dimension, σ = exp(clamp(ℓ, −20, 2)) as in acting; the ratio
 // uses the Gaussian density of u (the tanh correction does not depend on the parameters and cancels) and the
-// entropy is the Gaussian's, Σ_j (ℓ_j + ½ log 2πe). The replay keeps a as float: u is read back as
-// atanh(clamp(a, ±(1 − 1e-6))), for both log π_old and log π, so the ratio is exactly 1 at the first step.
+// entropy is the Gaussian's, Σ_j (ℓ_j + ½ log 2πe). The rollout keeps each action's u itself (ActingState::sample,
+// EpisodeBatch::behaviour, as float) and both log π_old and log π read it, so the ratio is exactly 1 at the first
+// step; u is not read back as atanh(a), which cannot tell the samples of a saturated a = ±1 apart.
 // ADV-On adds an auxiliary imitation head π_aux (MLP [128, 128] on the actor's head input [h_t, shortcut(o_t)], as
 // ADV-Off's, §2.11) trained by imitation alone, and mixes per step, with d_t = D(μ_t, π_t), d_aux,t = D(μ_t, π_aux,t)
 // and the detached weight w_t = exp(−α_adv·d_aux,t) (π_aux(a*)^α_adv for the cross-entropy):
@@ -183,6 +184,9 @@ class PolicyOptimisation {
   /// The PPO epochs on one rollout `b` (the whole episodes just collected with this agent's current policy).
   Statistics update(const EpisodeBatch<S>& b) {
     require_batch_fits(b, shape_);
+    if constexpr (!discrete)
+      require(b.behaviour.rows() == action_dim, "rollout behaviour samples", b.behaviour.rows(),
+              "rows: continuous PPO needs the pre-squash sample u of every action (Episode::record_behaviour)");
     const int n1 = b.observation_slots, n0 = b.transitions, E = b.episodes();
     const auto obs = b.observations.leftCols(n1);
     const auto prev = b.previous_actions.leftCols(n1);
@@ -344,10 +348,9 @@ class PolicyOptimisation {
     } else {
       constexpr double half_log_2pi = 0.91893853320467274178;
       constexpr double lo = nn::SquashedGaussian<double>::log_std_min, hi = nn::SquashedGaussian<double>::log_std_max;
-      constexpr double edge = 1.0 - 1e-6;
       for (int j = 0; j < action_dim; ++j) {
         const auto i = static_cast<std::size_t>(j), il = static_cast<std::size_t>(action_dim + j);
-        const double u = std::atanh(std::clamp(static_cast<double>(b.actions(j, c)), -edge, edge));
+        const double u = static_cast<double>(b.behaviour(j, c));
         const double mean = static_cast<double>(z(j)), raw = static_cast<double>(z(action_dim + j));
         const double ls = std::clamp(raw, lo, hi), sigma = std::exp(ls), x = (u - mean) / sigma;
         r.log_prob += -0.5 * x * x - ls - half_log_2pi;

@@ -29,6 +29,7 @@ struct EpisodeBatch {
   nn::Matrix<S> rewards;        ///< R (1 × N_trans)
   nn::Matrix<S> terminals;      ///< Dn (1 × N_trans): 1 only for a genuine termination
   nn::Matrix<S> states;         ///< Σ (|s| × N_obs): the true state's features, for an asymmetric critic (0 rows: none)
+  nn::Matrix<S> behaviour;      ///< U (|A| × N_trans): pre-squash samples u_t, a_t = tanh(u_t) (on-policy, continuous; 0 rows: none)
   std::vector<int> now;         ///< observation column of transition column c (slot t of its episode)
   int observation_slots = 0;    ///< N_obs
   int transitions = 0;          ///< N_trans
@@ -62,6 +63,7 @@ void gather_episodes(const EpisodeBatch<S>& in, const std::vector<int>& ranks, E
   nn::reserve_cols(out.actions, rows(in.actions), n_trans);
   nn::reserve_cols(out.rewards, 1, n_trans);
   nn::reserve_cols(out.terminals, 1, n_trans);
+  nn::reserve_cols(out.behaviour, rows(in.behaviour), n_trans);
   out.now.resize(static_cast<std::size_t>(n_trans));
   transition_of.resize(static_cast<std::size_t>(n_trans));
   const bool discrete = !in.expert_index.empty();
@@ -84,6 +86,7 @@ void gather_episodes(const EpisodeBatch<S>& in, const std::vector<int>& ranks, E
       out.actions.col(c) = in.actions.col(ci);
       out.rewards(0, c) = in.rewards(0, ci);
       out.terminals(0, c) = in.terminals(0, ci);
+      if (out.behaviour.rows() > 0) out.behaviour.col(c) = in.behaviour.col(ci);
       if (discrete) out.action_index[static_cast<std::size_t>(c)] = in.action_index[static_cast<std::size_t>(ci)];
     }
   }

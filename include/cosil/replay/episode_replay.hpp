@@ -9,7 +9,9 @@
 // (docs/algorithms.md §2.12) draw B transitions uniformly instead, from the same storage: each becomes a window
 // of two observation slots (o_t, o_{t+1}) with its action, reward and terminal flag, so one batch layout and one
 // update serve both. With an asymmetric critic (docs/algorithms.md §3.2) every observation also carries the true
-// state's features (floats), packed into EpisodeBatch::states.
+// state's features (floats), packed into EpisodeBatch::states. The on-policy methods with continuous actions also
+// record the pre-squash sample u_t of each action a_t = tanh(u_t) (floats, "behaviour"), packed into
+// EpisodeBatch::behaviour: their likelihood ratio is a density of u, which a saturated a cannot give back (§2.13).
 #pragma once
 
 #include <algorithm>
@@ -38,6 +40,7 @@ struct Episode {
   std::vector<float> rewards;                // T
   std::vector<std::uint8_t> terminated;      // T (1 only possibly at the last transition)
   std::vector<float> states;                 // (T + 1) × state features, or empty (no asymmetric critic)
+  std::vector<float> behaviour;              // T × |A| pre-squash samples u_t, or empty (not an on-policy method)
   double return_ = 0.0;
   bool success = false;
 
@@ -50,6 +53,7 @@ struct Episode {
     rewards.clear();
     terminated.clear();
     states.clear();
+    behaviour.clear();
     return_ = 0;
     success = false;
   }
@@ -74,9 +78,16 @@ struct Episode {
   void record_state(const std::array<float, N>& features) {
     states.insert(states.end(), features.begin(), features.end());
   }
+  /// The pre-squash sample u_t of the action just recorded (continuous on-policy methods: ActingState::sample).
+  template <class Column>
+  void record_behaviour(const Column& u) {
+    static_assert(!ActionSpaceT::is_discrete, "only continuous actions have a pre-squash sample");
+    require(u.size() == ActionSpaceT::size, "behaviour sample size", u.size(), "must be the action dimension");
+    for (int j = 0; j < ActionSpaceT::size; ++j) behaviour.push_back(static_cast<float>(u(j)));
+  }
   std::size_t bytes() const {
     return observations.size() * sizeof(ObsScalar) + (expert_actions.size() + actions.size()) * sizeof(StoredAction) +
-           rewards.size() * sizeof(float) + terminated.size() + states.size() * sizeof(float);
+           rewards.size() * sizeof(float) + terminated.size() + (states.size() + behaviour.size()) * sizeof(float);
   }
 
  private:
@@ -107,9 +118,18 @@ class EpisodeReplay {
     require(episode.states.size() % slots == 0, "episode states", episode.states.size(),
             "must hold the same number of features for each of the T + 1 observations");
     const int features = static_cast<int>(episode.states.size() / slots);
-    if (episodes_.empty()) state_size_ = features;
+    const std::size_t T = static_cast<std::size_t>(episode.transitions());
+    require(episode.behaviour.size() == 0 || episode.behaviour.size() == T * action_dim, "episode behaviour samples",
+            episode.behaviour.size(), "must be empty or hold |A| values for each of the T transitions");
+    const bool behaviour = !episode.behaviour.empty();
+    if (episodes_.empty()) {
+      state_size_ = features;
+      behaviour_ = behaviour;
+    }
     require(features == state_size_, "episode state features", features,
             "differ from the buffer's (every episode records the state, or none does)");
+    require(behaviour == behaviour_, "episode behaviour samples", episode.behaviour.size(),
+            "differ from the buffer's (every episode records them, or none does)");
     transitions_ += episode.transitions();
     bytes_ += episode.bytes();
     episodes_.push_back(std::move(episode));
@@ -129,11 +149,14 @@ class EpisodeReplay {
     transitions_ = 0;
     bytes_ = 0;
     state_size_ = 0;
+    behaviour_ = false;
     ends_valid_ = false;
   }
   long capacity() const { return capacity_; }
   /// Features of the true state per observation (0: no state recorded).
   int state_size() const { return state_size_; }
+  /// Whether the episodes carry pre-squash samples (Episode::behaviour).
+  bool has_behaviour() const { return behaviour_; }
   const EpisodeT& episode(std::size_t i) const { return episodes_[i]; }
   /// Bytes of episode data per stored transition (observations once, compact types).
   double bytes_per_transition() const { return transitions_ ? static_cast<double>(bytes_) / transitions_ : 0.0; }
@@ -233,6 +256,28 @@ class EpisodeReplay {
     *this = std::move(loaded);
   }
 
+  /// The episodes' pre-squash samples, a record of their own (a checkpoint section written only when they exist, so
+  /// that the buffers of the other methods keep their format): the episode count, then each episode's T × |A|
+  /// floats.
+  void save_behaviour(io::Bytes& b) const {
+    b.put_le<std::uint64_t>(episodes_.size());
+    for (const EpisodeT& e : episodes_) put_vector(b, e.behaviour);
+  }
+  /// Restores save_behaviour()'s record into the episodes load() restored (the same count, every length checked).
+  void load_behaviour(io::Reader& r) {
+    const auto count = r.get_le<std::uint64_t>();
+    if (count != episodes_.size())
+      throw IoError(r.what + ": behaviour samples of " + std::to_string(count) + " episodes, the buffer holds " + std::to_string(episodes_.size()) + " (corrupt)");
+    std::vector<std::vector<float>> loaded(episodes_.size());
+    for (std::size_t i = 0; i < episodes_.size(); ++i)
+      get_vector(r, loaded[i], static_cast<std::size_t>(episodes_[i].transitions()) * static_cast<std::size_t>(action_dim));
+    for (std::size_t i = 0; i < episodes_.size(); ++i) {
+      bytes_ += loaded[i].size() * sizeof(float);
+      episodes_[i].behaviour = std::move(loaded[i]);
+    }
+    behaviour_ = !episodes_.empty();
+  }
+
   /// Packs the given episodes (by index) into `out`: used by sample() and by tests.
   template <class S>
   void pack_episodes(const std::vector<std::size_t>& indices, EpisodeBatch<S>& out) {
@@ -266,6 +311,7 @@ class EpisodeReplay {
     nn::reserve_cols(out.terminals, 1, n_trans);
     out.now.resize(static_cast<std::size_t>(n_trans));
     nn::reserve_cols(out.states, state_size_, n_obs);
+    nn::reserve_cols(out.behaviour, behaviour_ ? action_dim : 0, n_trans);
     if constexpr (ActionSpaceT::is_discrete) {
       out.expert_index.resize(static_cast<std::size_t>(n_obs));
       out.action_index.resize(static_cast<std::size_t>(n_trans));
@@ -292,6 +338,9 @@ class EpisodeReplay {
         if constexpr (ActionSpaceT::is_discrete) out.action_index[static_cast<std::size_t>(c)] = e.actions[static_cast<std::size_t>(step)];
         out.rewards(0, c) = static_cast<S>(e.rewards[static_cast<std::size_t>(step)]);
         out.terminals(0, c) = static_cast<S>(e.terminated[static_cast<std::size_t>(step)]);
+        if (behaviour_)
+          for (int j = 0; j < action_dim; ++j)
+            out.behaviour(j, c) = static_cast<S>(e.behaviour[static_cast<std::size_t>(step * action_dim + j)]);
       }
     }
   }
@@ -320,6 +369,7 @@ class EpisodeReplay {
 
   long capacity_;
   int state_size_ = 0;
+  bool behaviour_ = false;
   long transitions_ = 0;
   std::size_t bytes_ = 0;
   std::deque<EpisodeT> episodes_;

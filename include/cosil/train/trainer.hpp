@@ -270,6 +270,9 @@ class Trainer {
   }
 
   static constexpr bool on_policy = AgentT::sampling == Sampling::on_policy;
+  /// The on-policy methods with continuous actions keep each action's pre-squash sample u (ActingState::sample)
+  /// with the episode: their likelihood ratio is a density of u (docs/algorithms.md §2.13).
+  static constexpr bool records_behaviour = on_policy && !AgentT::Space::is_discrete;
 
   /// The on-policy schedule (docs/algorithms.md §2.13): no warm-up and no replay; each iteration collects B whole
   /// episodes with the training policy into replay_ (which then holds only that rollout, and is checkpointed with
@@ -378,6 +381,7 @@ class Trainer {
           ++sl.steps;
           if (!environment_sound(st.observation, st.reward, sl.steps)) return false;
           sl.episode.record(actions[k], st.reward, st.terminated, st.observation, labels_(slot_env(i)));
+          if constexpr (records_behaviour) sl.episode.record_behaviour(sl.state.sample);
           sl.obs = st.observation;
           if (st.done() || sl.steps >= limit_) {
             sl.episode.success = st.success;
@@ -432,6 +436,7 @@ class Trainer {
       ++steps;
       if (!environment_sound(st.observation, st.reward, steps)) return 0;
       episode_.record(a, st.reward, st.terminated, st.observation, labels_(env_));
+      if constexpr (records_behaviour) episode_.record_behaviour(state.sample);
       record_state();
       obs = st.observation;
     } while (!st.done() && steps < limit_ && !detail::interrupt_flag().load());
@@ -617,6 +622,7 @@ class Trainer {
     put_evaluation(rows, result_.final_eval);
     put_evaluation(rows, result_.best_eval);
     replay_.save(w.section("train.replay"));
+    if (replay_.has_behaviour()) replay_.save_behaviour(w.section("train.replay.behaviour"));
     io::write_atomically_keeping_previous(config_.out / "checkpoint.cosil", config_.out / "checkpoint.prev.cosil", w.encode());
   }
 
@@ -725,6 +731,14 @@ class Trainer {
     io::Reader replay = r.section("train.replay");
     replay_.load(replay);
     replay.expect_end();
+    if (r.has("train.replay.behaviour")) {
+      io::Reader behaviour = r.section("train.replay.behaviour");
+      replay_.load_behaviour(behaviour);
+      behaviour.expect_end();
+    }
+    if (records_behaviour && replay_.episodes() > 0 && !replay_.has_behaviour())
+      throw IoError(r.what() + ": its rollout has no pre-squash action samples (written by an older build; this run "
+                    "cannot be resumed: cosil train --overwrite)");
     learner_.read_checkpoint(r);
     phase_ = static_cast<Phase>(phase);
     iteration_open_ = open == 1;
