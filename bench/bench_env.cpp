@@ -15,6 +15,9 @@
 #if COSIL_HAVE_BOX2D
 #include "cosil/adapters/box2d/lunar_lander.hpp"
 #endif
+#if COSIL_HAVE_BULLET
+#include "cosil/adapters/bullet/block_picking.hpp"
+#endif
 
 namespace cosil::bench {
 
@@ -58,6 +61,9 @@ const std::map<std::string, std::function<EnvRun(long, std::uint64_t)>>& domains
       {"lunarlander-p", run_env<box2d::LunarLanderP, box2d::LunarLanderHeuristic>},
       {"lunarlander-v", run_env<box2d::LunarLanderV, box2d::LunarLanderHeuristic>},
 #endif
+#if COSIL_HAVE_BULLET
+      {"block-picking", run_env<bullet::BlockPicking, bullet::BlockPickingExpert>},
+#endif
   };
   return d;
 }
@@ -82,6 +88,9 @@ int env_main(int argc, char** argv) {
 #if !COSIL_HAVE_BOX2D
   if (requested == "lunarlander-p" || requested == "lunarlander-v")
     throw Error("--domain " + requested + ": the Box2D adapter is off in this build (libbox2d-dev)");
+#endif
+#if !COSIL_HAVE_BULLET
+  if (requested == "block-picking") throw Error("--domain block-picking: the Bullet adapter is off in this build (libbullet-dev)");
 #endif
   const std::string domain = opt.choice("domain", names);
   const long steps = opt.integer("steps", 1, 100000000);

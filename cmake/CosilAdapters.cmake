@@ -47,6 +47,8 @@ if(COSIL_HAVE_BOX2D)
   target_compile_definitions(cosil_box2d INTERFACE COSIL_HAVE_BOX2D=1)
 endif()
 if(COSIL_HAVE_BULLET)
+  # FindBullet's variables are not targets: found inside _cosil_adapter they ended with its scope
+  find_package(Bullet MODULE REQUIRED)
   add_library(cosil_bullet INTERFACE)
   add_library(cosil::bullet ALIAS cosil_bullet)
   target_include_directories(cosil_bullet INTERFACE ${BULLET_INCLUDE_DIRS})

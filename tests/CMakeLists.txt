@@ -53,7 +53,7 @@ cosil_add_compile_fail_test(cf_dagger_on_plain_env compile_fail/dagger_on_plain_
 cosil_add_test(test_nn nn/test_fixtures.cpp nn/test_gradcheck.cpp nn/test_serialize.cpp nn/test_packed.cpp)
 
 cosil_add_test(test_replay replay/test_episode_replay.cpp)
-cosil_add_test(test_envs envs/test_car_flag.cpp envs/test_minigrid.cpp envs/test_check_env.cpp)
+cosil_add_test(test_envs envs/test_car_flag.cpp envs/test_minigrid.cpp envs/test_check_env.cpp envs/test_block_picking_view.cpp)
 cosil_add_test(test_learner learner/test_learner.cpp learner/test_update_reference.cpp learner/test_methods.cpp learner/test_policy.cpp
                learner/test_hybrids.cpp learner/test_asymmetric.cpp learner/test_guard.cpp learner/test_resume.cpp
                learner/test_ppo.cpp)
@@ -71,6 +71,10 @@ endif()
 if(COSIL_HAVE_MUJOCO)
   cosil_add_test(test_mujoco adapters/test_bumps.cpp)
   target_link_libraries(test_mujoco PRIVATE cosil::mujoco)
+endif()
+if(COSIL_HAVE_BULLET)
+  cosil_add_test(test_bullet adapters/test_block_picking.cpp)
+  target_link_libraries(test_bullet PRIVATE cosil::bullet)
 endif()
 
 # The cosil program end to end (every method trains one iteration and evaluates; bad names are refused).

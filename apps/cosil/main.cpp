@@ -63,7 +63,12 @@ const std::map<std::string, std::string>& unavailable() {
       {"lunarlander-p", "needs the Box2D adapter, which is off in this build (install libbox2d-dev, then reconfigure)"},
       {"lunarlander-v", "needs the Box2D adapter, which is off in this build (install libbox2d-dev, then reconfigure)"},
 #endif
-      {"block-picking", "needs a Bullet adapter, which the library does not have yet"}};
+#if !COSIL_HAVE_BULLET
+      {"block-picking", "needs the Bullet adapter, which is off in this build (install libbullet-dev, then reconfigure)"}};
+#else
+      {"block-picking", "the environment exists (cosil/adapters/bullet/block_picking.hpp, cosil-bench env), but the "
+                        "learners' 84x84 pixel encoder and the pixel replay are not wired into the program yet"}};
+#endif
   return m;
 }
 
