@@ -4,9 +4,13 @@
 // with the channel fastest ("HWC", the layout in which Minigrid's 7×7×3 views arrive). With that layout a
 // convolution of the whole batch is ONE product Y = W·P + b, where P holds the patches of every output
 // position of every sample (im2col) and Y (out_channels × N·positions) is, in memory, exactly the HWC
-// output of every sample one after the other — no transposition. Weights keep PyTorch's layout
-// (out_channels × in_channels·kh·kw, flattened as (c, i, j)), and `Flatten` permutes HWC into PyTorch's CHW
-// order, so a following Linear layer has PyTorch's weights too.
+// output of every sample one after the other — no transposition. P is never stored: it is written block by
+// block (256 output positions) straight into the GEMM kernel's packed right-operand format, run by run
+// (im2col and packing in one pass, in cache — a stored P was 125 MB per Block-Picking CNN at B = 8, written, then
+// copied again by the kernel's packing), and backward rebuilds the blocks from the forward's input for
+// dW = dY·Pᵀ. The samples are split over the engine's threads (dW summed over the threads in a fixed order).
+// Weights keep PyTorch's layout (out_channels × in_channels·kh·kw, flattened as (c, i, j)), and `Flatten`
+// permutes HWC into PyTorch's CHW order, so a following Linear layer has PyTorch's weights too.
 #pragma once
 
 #include <limits>
@@ -15,6 +19,7 @@
 
 #include "cosil/nn/activation.hpp"
 #include "cosil/nn/gemm.hpp"
+#include "cosil/nn/parallel.hpp"
 #include "cosil/nn/types.hpp"
 
 namespace cosil::nn {
@@ -28,10 +33,18 @@ struct ImageShape {
 
 template <class S>
 struct ConvWorkspace {
-  Matrix<S> patches;   // (C·k·k × N·positions)
-  Matrix<S> output;    // (positions·OC × N): HWC images, one per column
-  Matrix<S> dpatches;  // gradient w.r.t. the patches
-  Index columns = 0;
+  Matrix<S> output;  // (positions·OC × N): HWC images, one per column
+  const S* input = nullptr;  // the last forward's input (read again by backward: it must stay unchanged)
+  Matrix<S> weight;          // the weight with its columns in the products' patch order
+  Index input_stride = 0, columns = 0;
+  /// per thread: a block of patches in the kernel's packed format, the packed weight (or output gradient), a
+  /// partial weight gradient, a block of patch gradients
+  struct Part {
+    std::vector<S, Eigen::aligned_allocator<S>> panels;
+    PackedLhs<S> lhs;
+    Matrix<S> dweight, dbias, dpatches;
+  };
+  std::vector<Part> parts;
 };
 
 template <class S>
@@ -48,17 +61,22 @@ class Conv2d {
     require(stride >= 1, "Conv2d stride", stride, "must be >= 1");
     require(out_channels >= 1, "Conv2d out_channels", out_channels, "must be >= 1");
     output_ = {(input.height - kernel) / stride + 1, (input.width - kernel) / stride + 1, out_channels};
-    // im2col as a gather table: patch entry (q, position) of a sample reads input row gather_[position·CKK + q],
-    // so the patches of one sample are one tight loop over a contiguous block of P (col-major, CKK rows).
+    // Inside the products a patch is ordered (i, j, c), not PyTorch's (c, i, j): then it is `kernel` runs of
+    // kernel·channels consecutive input values (one per kernel row, the HWC image's rows being contiguous), which
+    // the packing copies run by run. order_[q'] = the PyTorch column of internal patch row q'; the weight is
+    // permuted to it for the products and its gradient permuted back.
     const Index ckk = input.channels * kernel * kernel;
-    gather_.resize(static_cast<std::size_t>(output_.height * output_.width * ckk));
+    order_.resize(static_cast<std::size_t>(ckk));
+    for (Index i = 0; i < kernel; ++i)
+      for (Index j = 0; j < kernel; ++j)
+        for (Index c = 0; c < input.channels; ++c)
+          order_[static_cast<std::size_t>((i * kernel + j) * input.channels + c)] = static_cast<int>((c * kernel + i) * kernel + j);
+    run_start_.resize(static_cast<std::size_t>(output_.height * output_.width));
     for (Index oh = 0; oh < output_.height; ++oh)
       for (Index ow = 0; ow < output_.width; ++ow)
-        for (Index c = 0; c < input.channels; ++c)
-          for (Index i = 0; i < kernel; ++i)
-            for (Index j = 0; j < kernel; ++j)
-              gather_[static_cast<std::size_t>((oh * output_.width + ow) * ckk + (c * kernel + i) * kernel + j)] =
-                  static_cast<int>(((oh * stride + i) * input.width + (ow * stride + j)) * input.channels + c);
+        run_start_[static_cast<std::size_t>(oh * output_.width + ow)] = static_cast<int>((oh * stride * input.width + ow * stride) * input.channels);
+    run_length_ = kernel * input.channels;
+    row_stride_ = input.width * input.channels;
   }
 
   ImageShape input_shape() const { return input_; }
@@ -68,55 +86,90 @@ class Conv2d {
   Parameter<S>& weight() { return weight_; }
   Parameter<S>& bias() { return bias_; }
 
-  void reserve(ConvWorkspace<S>& ws, Index n) const {
-    const Index positions = output_.height * output_.width;
-    reserve_cols(ws.patches, weight_.value.cols(), n * positions);
-    reserve_cols(ws.dpatches, weight_.value.cols(), n * positions);
-    reserve_cols(ws.output, output_.size(), n);
-  }
+  /// Output positions handled per block: the block's patches (C·k·k × block, packed) stay in the core's cache.
+  static constexpr Index block_columns = 256;
 
   /// X: (input.size() × N) HWC images. Output: ws.output.leftCols(N), (output.size() × N) HWC images.
+  /// Y = W·P + b, with the patches P written block by block straight into the product kernel's packed format
+  /// (im2col and packing in one pass, in cache): no patch matrix is stored; backward rebuilds the blocks from X.
   void forward(const ConstRef<S>& X, ConvWorkspace<S>& ws) const {
-    const Index n = X.cols(), positions = output_.height * output_.width;
+    const Index n = X.cols(), positions = output_.height * output_.width, oc = output_.channels;
     require_shape(X, input_.size(), n, "Conv2d input");
-    reserve(ws, n);
+    reserve_cols(ws.output, output_.size(), n);
     ws.columns = n;
-    auto P = ws.patches.leftCols(n * positions);
-    const Index block = positions * weight_.value.cols();
-    const int* table = gather_.data();
-    for (Index s = 0; s < n; ++s) {
-      const S* x = X.data() + s * X.outerStride();
-      S* p = P.data() + s * block;  // P is contiguous: its leftCols of a CKK-row matrix
-      for (Index e = 0; e < block; ++e) p[e] = x[table[e]];
-    }
-    Eigen::Map<Matrix<S>> Y(ws.output.data(), output_.channels, n * positions);
-    gemm<S>(S(1), weight_.value, false, P, false, S(0), Y);
-    Y.colwise() += bias_.value.col(0);
+    ws.input = X.data();
+    ws.input_stride = X.outerStride();
+    Eigen::Map<Matrix<S>> Y(ws.output.data(), oc, n * positions);
+    Y.colwise() = bias_.value.col(0);
+    permute_weight(ws);
+    const int parts = work_parts(ws, n);
+    auto part = [&](int p) {
+      auto& w = ws.parts[static_cast<std::size_t>(p)];
+      w.lhs.pack(ws.weight, false);
+      const Index s0 = split_begin(n, parts, p), s1 = split_begin(n, parts, p + 1);
+      for (Index c0 = s0 * positions; c0 < s1 * positions; c0 += block_columns) {
+        const Index cols = std::min(block_columns, s1 * positions - c0);
+        pack_patches(ws, c0, cols, w.panels);
+        w.lhs.multiply_packed(S(1), w.panels.data(), cols, Y.data() + c0 * oc, oc);
+      }
+    };
+    thread_pool().run(parts, part);
   }
 
   auto output(ConvWorkspace<S>& ws) const { return ws.output.leftCols(ws.columns); }
 
-  /// dOut: (output.size() × N), contiguous. Accumulates dW, db; writes dX when given.
+  /// dOut: (output.size() × N), contiguous. Accumulates dW, db (the patches rebuilt from the forward's input);
+  /// writes dX when given (col2im of Wᵀ·dY, block by block).
   void backward(ConvWorkspace<S>& ws, const ConstRef<S>& dOut, MutRef<S>* dX, bool parameter_gradients = true) {
-    const Index n = ws.columns, positions = output_.height * output_.width;
+    const Index n = ws.columns, positions = output_.height * output_.width, oc = output_.channels, ckk = weight_.value.cols();
     require_shape(dOut, output_.size(), n, "Conv2d output gradient");
     if (dOut.outerStride() != dOut.rows()) throw Error("Conv2d backward: the output gradient must be contiguous");
-    Eigen::Map<const Matrix<S>> dY(dOut.data(), output_.channels, n * positions);
-    if (parameter_gradients) {
-      gemm<S>(S(1), dY, false, ws.patches.leftCols(n * positions), true, S(1), weight_.grad);
-      bias_.grad.col(0) += dY.rowwise().sum();
-    }
-    if (dX == nullptr) return;
-    auto dP = ws.dpatches.leftCols(n * positions);
-    gemm<S>(S(1), weight_.value, true, dY, false, S(0), dP);
-    dX->setZero();
-    const Index block = positions * weight_.value.cols();
-    const int* table = gather_.data();
-    for (Index s = 0; s < n; ++s) {  // col2im: the transpose of the gather
-      S* dx = dX->data() + s * dX->outerStride();
-      const S* dp = dP.data() + s * block;
-      for (Index e = 0; e < block; ++e) dx[table[e]] += dp[e];
-    }
+    const S* dY = dOut.data();  // (oc × n·positions), column-major
+    if (dX != nullptr) dX->setZero();
+    if (dX != nullptr) permute_weight(ws);
+    const int parts = work_parts(ws, n);
+    auto part = [&](int p) {
+      auto& w = ws.parts[static_cast<std::size_t>(p)];
+      const Index s0 = split_begin(n, parts, p), s1 = split_begin(n, parts, p + 1);
+      if (parameter_gradients) {
+        w.dweight.setZero(oc, ckk);
+        w.dbias.setZero(oc, 1);
+        for (Index c0 = s0 * positions; c0 < s1 * positions; c0 += block_columns) {
+          const Index cols = std::min(block_columns, s1 * positions - c0);
+          const Eigen::Map<const Matrix<S>> dy(dY + c0 * oc, oc, cols);
+          w.dbias.col(0) += dy.rowwise().sum();
+          // dW += dY_block · P_blockᵀ: the block's dY is the packed left operand, Pᵀ (cols × ckk) the right one
+          w.lhs.pack(dy, false);
+          pack_patches_transposed(ws, c0, cols, w.panels);
+          w.lhs.multiply_packed(S(1), w.panels.data(), ckk, w.dweight.data(), oc);
+        }
+      }
+      if (dX != nullptr) {
+        w.lhs.pack(ws.weight, true);  // W'ᵀ (ckk × oc)
+        for (Index s = s0; s < s1; ++s) {  // col2im per sample, run by run: the transpose of the packing
+          S* dx = dX->data() + s * dX->outerStride();
+          for (Index q0 = 0; q0 < positions; q0 += block_columns) {
+            const Index cols = std::min(block_columns, positions - q0);
+            reserve_cols(w.dpatches, ckk, cols);
+            const Eigen::Map<const Matrix<S>> dy(dY + (s * positions + q0) * oc, oc, cols);
+            w.lhs.multiply(S(1), dy, S(0), w.dpatches.leftCols(cols));
+            const S* dp = w.dpatches.data();
+            for (Index j = 0; j < cols; ++j) {
+              S* run = dx + run_start_[static_cast<std::size_t>(q0 + j)];
+              for (Index i = 0; i < kernel_; ++i, run += row_stride_, dp += run_length_)
+                for (Index r = 0; r < run_length_; ++r) run[r] += dp[r];
+            }
+          }
+        }
+      }
+    };
+    thread_pool().run(parts, part);
+    if (parameter_gradients)  // the parts' sums in a fixed order (the same result for the same thread count),
+      for (int p = 0; p < parts; ++p) {  // each column back in PyTorch's order
+        const auto& part_grad = ws.parts[static_cast<std::size_t>(p)];
+        for (Index q = 0; q < ckk; ++q) weight_.grad.col(order_[static_cast<std::size_t>(q)]) += part_grad.dweight.col(q);
+        bias_.grad += part_grad.dbias;
+      }
   }
 
   template <class F>
@@ -126,10 +179,81 @@ class Conv2d {
   }
 
  private:
+  /// The number of threads sharing the samples (each takes a contiguous range), and their workspaces.
+  int work_parts(ConvWorkspace<S>& ws, Index n) const {
+    const double madds = static_cast<double>(n) * output_.size() * weight_.value.cols();
+    const int parts = madds < parallel_gemm_min_madds ? 1 : static_cast<int>(std::min<Index>(num_threads(), n));
+    if (ws.parts.size() < static_cast<std::size_t>(parts)) ws.parts.resize(static_cast<std::size_t>(parts));
+    return std::max(parts, 1);
+  }
+  void permute_weight(ConvWorkspace<S>& ws) const {
+    ws.weight.resize(weight_.value.rows(), weight_.value.cols());
+    for (Index q = 0; q < weight_.value.cols(); ++q) ws.weight.col(q) = weight_.value.col(order_[static_cast<std::size_t>(q)]);
+  }
+  /// Output column c's patch: `kernel` runs of run_length_ values, from this pointer on, row_stride_ apart.
+  const S* patch(const ConvWorkspace<S>& ws, Index c) const {
+    const Index positions = output_.height * output_.width, s = c / positions;
+    return ws.input + s * ws.input_stride + run_start_[static_cast<std::size_t>(c - s * positions)];
+  }
+  /// The patches of output columns [c0, c0 + cols) (column = sample·positions + position), C·k·k × cols, in the
+  /// kernel's packed format (pack_panels' layout, written directly, run by run).
+  void pack_patches(const ConvWorkspace<S>& ws, Index c0, Index cols, std::vector<S, Eigen::aligned_allocator<S>>& out) const {
+    const Index ckk = weight_.value.cols(), L = run_length_;
+    constexpr Index nr = rhs_panel_width<S>;
+    static_assert(nr == 4, "pack_panels' layout");
+    if (out.size() < static_cast<std::size_t>(ckk * block_columns)) out.resize(static_cast<std::size_t>(ckk * block_columns));
+    S* o = out.data();
+    const Index full = cols / nr * nr;
+    for (Index j = 0; j < full; j += nr) {
+      const S* x0 = patch(ws, c0 + j);
+      const S* x1 = patch(ws, c0 + j + 1);
+      const S* x2 = patch(ws, c0 + j + 2);
+      const S* x3 = patch(ws, c0 + j + 3);
+      for (Index i = 0; i < kernel_; ++i, x0 += row_stride_, x1 += row_stride_, x2 += row_stride_, x3 += row_stride_)
+        for (Index r = 0; r < L; ++r, o += nr) {
+          o[0] = x0[r];
+          o[1] = x1[r];
+          o[2] = x2[r];
+          o[3] = x3[r];
+        }
+    }
+    for (Index j = full; j < cols; ++j) {
+      const S* x = patch(ws, c0 + j);
+      for (Index i = 0; i < kernel_; ++i, x += row_stride_, o += L) std::copy(x, x + L, o);
+    }
+  }
+  /// Their transpose, cols × C·k·k, packed (the right operand of dW = dY·Pᵀ): panels of 4 patch rows, each
+  /// holding, column after column, that column's 4 values (4 consecutive input values when the panel lies in one
+  /// run, as it always does for Block-Picking's runs of 24, 128 and 192).
+  void pack_patches_transposed(const ConvWorkspace<S>& ws, Index c0, Index cols, std::vector<S, Eigen::aligned_allocator<S>>& out) const {
+    const Index ckk = weight_.value.cols(), L = run_length_;
+    constexpr Index nr = rhs_panel_width<S>;
+    static_assert(nr == 4, "pack_panels' layout");
+    if (out.size() < static_cast<std::size_t>(ckk * block_columns)) out.resize(static_cast<std::size_t>(ckk * block_columns));
+    const S* x[block_columns];
+    for (Index j = 0; j < cols; ++j) x[j] = patch(ws, c0 + j);
+    const auto at = [&](Index j, Index q) { return x[j][(q / L) * row_stride_ + q % L]; };
+    S* o = out.data();
+    const Index full = ckk / nr * nr;
+    for (Index q = 0; q < full; q += nr) {
+      if (q % L + nr <= L) {  // the panel's 4 rows are consecutive values of one run
+        const Index offset = (q / L) * row_stride_ + q % L;
+        for (Index j = 0; j < cols; ++j, o += nr) std::copy(x[j] + offset, x[j] + offset + nr, o);
+      } else {
+        for (Index j = 0; j < cols; ++j, o += nr)
+          for (Index c = 0; c < nr; ++c) o[c] = at(j, q + c);
+      }
+    }
+    for (Index q = full; q < ckk; ++q)
+      for (Index j = 0; j < cols; ++j) *o++ = at(j, q);
+  }
+
   ImageShape input_, output_;
   Index kernel_ = 1, stride_ = 1;
   Parameter<S> weight_, bias_;
-  std::vector<int> gather_;
+  std::vector<int> order_;      // internal patch row → PyTorch weight column
+  std::vector<int> run_start_;  // per output position: the input offset of its patch's first run
+  Index run_length_ = 0, row_stride_ = 0;
 };
 
 template <class S>

@@ -149,6 +149,17 @@ class PackedLhs {
   Index rows() const { return m_; }
   Index depth() const { return k_; }
 
+  /// C (m × n) += alpha·op(A)·B for a right operand already packed in the kernel's panel format (pack_panels below
+  /// writes that format); runs on the calling thread.
+  void multiply_packed(S alpha, const S* packed_rhs, Index n, S* c, Index ldc) const {
+    if (n == 0 || m_ == 0 || k_ == 0) return;
+    COSIL_COUNT_MADDS(m_, n, k_);
+    using Traits = Eigen::internal::gebp_traits<S, S>;
+    using ResMapper = Eigen::internal::blas_data_mapper<S, Index, Eigen::ColMajor, Eigen::Unaligned, 1>;
+    Eigen::internal::gebp_kernel<S, S, Index, ResMapper, Traits::mr, Traits::nr, false, false> gebp;
+    gebp(ResMapper(c, ldc), block_.data(), packed_rhs, m_, k_, n, alpha);
+  }
+
   /// C (m × n) = alpha·op(A)·B + beta·C, with B (k × n); runs on the calling thread.
   void multiply(S alpha, const ConstRef<S>& B, S beta, MutRef<S> C) const {
     if (B.rows() != k_ || C.rows() != m_ || C.cols() != B.cols())
@@ -180,5 +191,25 @@ class PackedLhs {
   std::vector<S, Eigen::aligned_allocator<S>> block_;
   Index m_ = 0, k_ = 0;
 };
+
+/// Columns per panel of the kernel's packed right operand (Eigen's gebp_traits::nr).
+template <class S>
+inline constexpr Index rhs_panel_width = Eigen::internal::gebp_traits<S, S>::nr;
+
+/// Writes a k × n right operand in the kernel's packed format, value(row, column) giving each entry: panels of
+/// rhs_panel_width columns, each stored row by row (the panel's values of row 0, then of row 1, …), then the
+/// remaining columns one after the other. This is what Eigen's gemm_pack_rhs writes for a column-major operand, so
+/// an operand that exists only implicitly (a convolution's patches) is packed once, straight from its source.
+template <class S, class Value>
+void pack_panels(S* out, Index k, Index n, const Value& value) {
+  constexpr Index nr = rhs_panel_width<S>;
+  static_assert(nr == 4, "the panel layout written here is Eigen 3.4's for nr = 4 (gemm_pack_rhs, ColMajor)");
+  const Index full = n / nr * nr;
+  for (Index j = 0; j < full; j += nr)
+    for (Index r = 0; r < k; ++r)
+      for (Index c = 0; c < nr; ++c) *out++ = value(r, j + c);
+  for (Index j = full; j < n; ++j)
+    for (Index r = 0; r < k; ++r) *out++ = value(r, j);
+}
 
 }  // namespace cosil::nn
