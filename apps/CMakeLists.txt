@@ -10,9 +10,9 @@ if(COSIL_HAVE_MUJOCO)
   target_sources(cosil_cli PRIVATE cosil/domain_bumps.cpp)
   target_link_libraries(cosil_cli PRIVATE cosil::mujoco)
 endif()
-# Block-Picking's environment exists with the Bullet adapter; the program says what it still lacks (main.cpp).
 if(COSIL_HAVE_BULLET)
-  target_compile_definitions(cosil_cli PRIVATE COSIL_HAVE_BULLET=1)
+  target_sources(cosil_cli PRIVATE cosil/domain_block_picking.cpp)
+  target_link_libraries(cosil_cli PRIVATE cosil::bullet)
 endif()
 # cosil sweep reads TOML sweep files with toml++ (Debian libtomlplusplus-dev); without it the program builds and
 # `cosil sweep` says what to install.

@@ -34,6 +34,10 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   cfg.actor_lr = cfg.critic_lr = c.lr;
   cfg.alpha_lr = c.alpha_lr;
   cfg.target_divergence = c.d_bar;
+  if constexpr (Obs::size == 84 * 84 * 3) {  // Block-Picking's widths (§3.1): CNNs of 128, action embedding 16
+    cfg.observation_embedding = 128;
+    cfg.action_embedding = 16;
+  }
   const auto seed = static_cast<std::uint64_t>(opt.integer("seed", 0, 1 << 30));
   Agent agent = Agent::template for_observations<Obs>(cfg, seed);
   agent.reserve(B * (T + 1));
@@ -49,6 +53,7 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
       typename Obs::Observation o{};
       for (std::size_t j = 0; j < o.size(); ++j) {
         if constexpr (std::is_same_v<typename Obs::Scalar, std::uint8_t>) o[j] = static_cast<std::uint8_t>(rng.below(j % 3 == 0 ? 11 : j % 3 == 1 ? 6 : 3));
+        else if constexpr (Obs::size == 84 * 84 * 3) o[j] = static_cast<float>(rng.uniform(0.0, 0.06));  // heights (m)
         else o[j] = static_cast<float>(rng.normal());
       }
       return o;
@@ -95,17 +100,19 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
 /// The case's spaces and defaults, then the method table (cosil/learner/methods.hpp) for the agent type.
 template <class Memory>
 int dispatch(const Options& opt) {
-  const std::string name = opt.choice("case", {"car-flag", "bumps-1d", "lunarlander-p", "minigrid-memory"});
+  const std::string name = opt.choice("case", {"car-flag", "bumps-1d", "lunarlander-p", "minigrid-memory", "block-picking"});
   const std::string method = opt.str("method");
   using V3 = ObservationSpace<float, 3>;
   using V5 = ObservationSpace<float, 5>;
   using Grid = ObservationSpace<std::uint8_t, 7, 7, 3>;
+  using Pixels = ObservationSpace<float, 84, 84, 3>;  // unpacked: the script's images are random in every channel
   auto run = [&]<class Space, class Obs>(const Case& c) {
     return with_method<Space, Memory>(method, [&]<class Agent>() { return run_case<Agent, Obs>(opt, name, c); });
   };
   if (name == "car-flag") return run.template operator()<Box<1>, V3>(Case{160, 0.9, 1e-3, 1e-3, 1.0});
   if (name == "bumps-1d") return run.template operator()<Discrete<4>, V3>(Case{100, 0.9, 3e-4, 1e-3, 1.0});
   if (name == "lunarlander-p") return run.template operator()<Box<2>, V5>(Case{160, 0.99, 3e-4, 3e-4, 0.1});
+  if (name == "block-picking") return run.template operator()<Box<4>, Pixels>(Case{50, 0.99, 3e-4, 1e-3, 0.1});
   return run.template operator()<Discrete<3>, Grid>(Case{100, 0.99, 3e-4, 3e-4, 1.0});
 }
 

@@ -28,6 +28,9 @@ DomainEntry minigrid_crossing_entry();
 DomainEntry lunarlander_p_entry();
 DomainEntry lunarlander_v_entry();
 #endif
+#if COSIL_HAVE_BULLET
+DomainEntry block_picking_entry();
+#endif
 #if COSIL_HAVE_MUJOCO
 DomainEntry bumps_1d_entry();
 DomainEntry bumps_2d_entry();
@@ -42,6 +45,9 @@ std::vector<DomainEntry> registry() {
   r.push_back(bumps_1d_entry());
   r.push_back(bumps_2d_entry());
   r.push_back(bumps_2d_penalty_entry());
+#endif
+#if COSIL_HAVE_BULLET
+  r.push_back(block_picking_entry());
 #endif
 #if COSIL_HAVE_BOX2D
   r.push_back(lunarlander_p_entry());
@@ -64,11 +70,9 @@ const std::map<std::string, std::string>& unavailable() {
       {"lunarlander-v", "needs the Box2D adapter, which is off in this build (install libbox2d-dev, then reconfigure)"},
 #endif
 #if !COSIL_HAVE_BULLET
-      {"block-picking", "needs the Bullet adapter, which is off in this build (install libbullet-dev, then reconfigure)"}};
-#else
-      {"block-picking", "the environment exists (cosil/adapters/bullet/block_picking.hpp, cosil-bench env), but the "
-                        "learners' 84x84 pixel encoder and the pixel replay are not wired into the program yet"}};
+      {"block-picking", "needs the Bullet adapter, which is off in this build (install libbullet-dev, then reconfigure)"},
 #endif
+  };
   return m;
 }
 

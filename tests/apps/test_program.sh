@@ -128,4 +128,15 @@ echo "ok: summarize --markdown has one row per configuration"
 passed=$((passed + 1))
 expect_refusal "must be a .png or an .svg" "$cosil" plot "$dir/plot" --out "$dir/fig/curves.jpg"
 expect_refusal "--metric = 'speed'" "$cosil" plot "$dir/plot" --out "$dir/fig/x.png" --metric speed
+# Block-Picking (when this build has the Bullet adapter): the pixel path end to end — one tiny COSIL run, its
+# packed replay (< 1/2 of the 84,672 bytes of an unpacked image per stored transition), evaluation of its policy
+if "$cosil" domains | grep -q "^block-picking  *Block-Picking"; then
+  "$cosil" train --domain block-picking --method cosil --warmup-episodes 1 --iterations 1 --updates-per-step 0.02 \
+    --eval-episodes 1 --batch 2 --out "$dir/pixels" >/dev/null
+  bytes=$(grep -o '"replay_bytes_per_transition": [0-9.]*' "$dir/pixels/summary.json" | grep -o '[0-9.]*$')
+  awk -v b="$bytes" 'BEGIN { exit !(b > 28000 && b < 42336) }' || fail "block-picking stores $bytes bytes per transition"
+  "$cosil" eval --run "$dir/pixels" --episodes 1 | grep -q '"method": "cosil"' || fail "cosil eval of block-picking"
+  echo "ok: block-picking trains from pixels ($bytes bytes per stored transition) and evaluates"
+  passed=$((passed + 1))
+fi
 echo "program checks: $passed passed, 0 failed"

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "cosil/envs/block_picking_view.hpp"
+#include "cosil/replay/episode_replay.hpp"
 
 using namespace cosil;
 namespace bp = cosil::envs::block_picking;
@@ -171,4 +172,42 @@ TEST_CASE("Block-Picking view: Perlin depth noise stays in range, is smooth and 
   }
   CHECK(moved > 84 * 84 - 72 - 200);
   CHECK(at(noisy, 25, 39, 0) == 0.2f);
+}
+
+TEST_CASE("Block-Picking view: the replay stores an observation packed, exactly, in a third of the bytes", "[block-picking][replay]") {
+  using Space = bp::ObservationSpace;
+  Rng rng(5);
+  bp::View v;
+  v.blocks = {cube(0.5, 0.12), cube(0.5, 0.0, 0.1)};
+  v.ee = {0.45, 0.05, 0.13};
+  v.open_ratio = 0.7;
+  v.holding = true;
+  v.last_reward = 0.0;
+  std::vector<Space::Observation> seen(4);
+  for (int t = 0; t < 4; ++t) {
+    v.ee[2] -= 0.02;
+    v.holding = t % 2 == 0;
+    bp::render(v, bp::DepthMapping::reference, {t == 3 ? 0.005 : 0.0, 6}, rng, seen[static_cast<std::size_t>(t)]);
+  }
+  using Replay = EpisodeReplay<Space, Box<4>>;
+  Replay replay(100);
+  Replay::EpisodeT e;
+  e.begin(seen[0], {0, 0, 0, 0});
+  for (int t = 1; t < 4; ++t) e.record({1, 0, 0, -1}, 0.0, false, seen[static_cast<std::size_t>(t)], {0, 0, 0, 0});
+  REQUIRE(e.observations.size() == 4u * (84 * 84 + 2));
+  replay.add(e);
+  EpisodeBatch<float> b;
+  replay.pack_episodes({0}, b);
+  for (int k = 0; k < 4; ++k)
+    for (int i = 0; i < bp::observation_size; ++i)
+      REQUIRE(b.observations(i, b.layout.column(k, 0)) == seen[static_cast<std::size_t>(k)][static_cast<std::size_t>(i)]);
+  // observations + actions + expert actions + reward + flag, per transition: ≈ 4/3 of one packed observation here
+  const double per_observation = (84 * 84 + 2) * 4.0;
+  CHECK(replay.bytes_per_transition() < 1.4 * per_observation);
+  CHECK(per_observation / (bp::observation_size * 4.0) < 0.34);
+  // a channel that is not broadcast cannot be packed exactly: refused
+  Space::Observation odd = seen[0];
+  odd[static_cast<std::size_t>(bp::index(5, 7, 2))] = 0.5f;
+  float out[84 * 84 + 2];
+  CHECK_THROWS_WITH(Space::pack(odd, out), Catch::Contains("channel = 2"));
 }

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <concepts>
 #include <type_traits>
 
 #include "cosil/core/rng.hpp"
@@ -62,6 +63,18 @@ struct ObservationSpace {
   static constexpr int size = (Shape * ...);
   static constexpr std::array<int, sizeof...(Shape)> shape{Shape...};
   using Observation = std::array<Scalar, size>;
+};
+
+/// An observation space whose observations the replay buffer stores in a packed form of `packed_size` values
+/// (`packed_scalar`): pack(o, out) writes them, unpack(in, column) writes the observation's `size` values back into
+/// any indexable column. Packing must be exact (unpack(pack(o)) == o): an observation it cannot hold exactly is
+/// refused by pack. Block-Picking's images keep their depth channel and one value of each broadcast channel.
+template <class Space>
+concept PackedObservationSpace = requires(const typename Space::Observation& o, typename Space::packed_scalar* out,
+                                          const typename Space::packed_scalar* in, std::array<float, Space::size>& column) {
+  { Space::packed_size } -> std::convertible_to<int>;
+  Space::pack(o, out);
+  Space::unpack(in, column);
 };
 
 namespace detail {

@@ -23,7 +23,9 @@
 #include <limits>
 #include <vector>
 
+#include "cosil/core/error.hpp"
 #include "cosil/core/rng.hpp"
+#include "cosil/core/spaces.hpp"
 
 namespace cosil::envs::block_picking {
 
@@ -36,6 +38,33 @@ inline constexpr double camera_offset = 0.06;  ///< c = p_ee,z + 0.06: the refer
 inline double pixel_x(int i) { return x_min + (i + 0.5) * workspace / image; }
 inline double pixel_y(int j) { return y_min + (j + 0.5) * workspace / image; }
 inline constexpr int index(int i, int j, int k) { return (i * image + j) * channels + k; }
+
+/// The observation space: 84 × 84 × 3 floats, stored by the replay buffer packed — the 7,056 depth values, then
+/// one value of each broadcast channel (holding, last reward): 28,232 bytes instead of 84,672, exactly.
+struct ObservationSpace : cosil::ObservationSpace<float, image, image, channels> {
+  using packed_scalar = float;
+  static constexpr int packed_size = image * image + 2;
+  static void pack(const Observation& o, float* out) {
+    for (int p = 0; p < image * image; ++p) out[p] = o[static_cast<std::size_t>(3 * p)];
+    for (int k = 1; k < 3; ++k) {
+      const float v = o[static_cast<std::size_t>(k)];
+      for (int p = 1; p < image * image; ++p)
+        if (!(o[static_cast<std::size_t>(3 * p + k)] == v))  // (NaN never equals: the training loop's guard names it first)
+          require(false, "Block-Picking observation channel", k, "is not one value broadcast over the image: it cannot be packed");
+      out[image * image + k - 1] = v;
+    }
+  }
+  template <class Column>
+  static void unpack(const float* in, Column& column) {
+    using T = std::decay_t<decltype(column[0])>;
+    for (int p = 0; p < image * image; ++p) {
+      column[3 * p] = static_cast<T>(in[p]);
+      column[3 * p + 1] = static_cast<T>(in[image * image]);
+      column[3 * p + 2] = static_cast<T>(in[image * image + 1]);
+    }
+  }
+};
+static_assert(PackedObservationSpace<ObservationSpace>);
 
 /// How heights become channel-0 values.
 enum class DepthMapping {

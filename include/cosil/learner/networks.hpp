@@ -79,49 +79,84 @@ template <class S>
 struct EncoderWorkspace {
   nn::MlpWorkspace<S> mlp;
   nn::ConvEncoderWorkspace<S> conv;
+  nn::MlpWorkspace<S> extra;  // an image encoder's extra inputs (the pixel critic's action)
+  nn::Matrix<S> joined;       // [CNN(o); ReLU(Linear(extra))]
 };
 
-/// ReLU(Linear(in → width)) for vectors; the Minigrid CNN for 7×7×3 images (§3.3).
+/// The observation encoders of §3.3: ReLU(Linear(in → width)) for vectors (the extra inputs, a continuous critic's
+/// action, join the observation's); for images the Minigrid CNN (7×7×3 → 64) or the Block-Picking CNN (84×84×3 →
+/// `width`, 128 by default). An image encoder takes extra inputs as a branch of its own, ReLU(Linear(extra →
+/// extra_width)), joined below the CNN's features: the pixel critic's shortcut [CNN(o), ReLU(Linear(|A| → 16))(a)]
+/// (§3.2, 144 wide).
 template <class S>
 class ObservationEncoder {
  public:
   ObservationEncoder() = default;
-  ObservationEncoder(const ObservationShape& shape, int vector_width, Rng& rng, int extra_inputs = 0) {
+  ObservationEncoder(const ObservationShape& shape, int vector_width, Rng& rng, int extra_inputs = 0, int extra_width = 0) {
     if (shape.is_image()) {
-      require(shape.image == nn::ImageShape{7, 7, 3}, "image observation size", shape.size,
-              "the learner's CNN encoders take 7x7x3 Minigrid views");
-      require(extra_inputs == 0, "encoder extra inputs", extra_inputs, "an image encoder takes no action input");
-      conv_ = nn::ConvEncoder<S>::minigrid();
+      if (shape.image == nn::ImageShape{7, 7, 3}) conv_ = nn::ConvEncoder<S>::minigrid();
+      else if (shape.image == nn::ImageShape{84, 84, 3}) conv_ = nn::ConvEncoder<S>::pixels(vector_width);
+      else
+        require(false, "image observation size", shape.size,
+                "the learner's CNN encoders take 7x7x3 Minigrid views or 84x84x3 Block-Picking images");
       for (auto& c : conv_.convolutions()) nn::init_pytorch_default(c, rng);
+      if (auto* l = conv_.linear()) nn::init_pytorch_default(*l, rng);
       image_ = true;
+      if (extra_inputs > 0) {
+        require(extra_width >= 1, "encoder extra width", extra_width, "an image encoder's extra inputs need a width >= 1");
+        extra_ = nn::Mlp<S>(extra_inputs, {}, extra_width, true);
+        nn::init_pytorch_default(extra_.layer(0), rng);
+        extra_inputs_ = extra_inputs;
+      }
     } else {
       mlp_ = nn::Mlp<S>(shape.size + extra_inputs, {}, vector_width, true);
       nn::init_pytorch_default(mlp_.layer(0), rng);
     }
   }
-  int out() const { return static_cast<int>(image_ ? conv_.out() : mlp_.out()); }
-  int in() const { return static_cast<int>(image_ ? conv_.in() : mlp_.in()); }
+  int out() const { return static_cast<int>(image_ ? conv_.out() + (extra_inputs_ > 0 ? extra_.out() : 0) : mlp_.out()); }
+  int in() const { return static_cast<int>(image_ ? conv_.in() + extra_inputs_ : mlp_.in()); }
 
   void forward(const nn::ConstRef<S>& X, EncoderWorkspace<S>& ws) const {
-    if (image_) conv_.forward(X, ws.conv);
-    else mlp_.forward(X, ws.mlp);
+    if (!image_) return mlp_.forward(X, ws.mlp);
+    const nn::Index n = X.cols(), c = conv_.out();
+    conv_.forward(X.topRows(conv_.in()), ws.conv);
+    if (extra_inputs_ == 0) return;
+    extra_.forward(X.bottomRows(extra_inputs_), ws.extra);
+    nn::reserve_cols(ws.joined, out(), n);
+    ws.joined.topRows(c).leftCols(n) = conv_.output(ws.conv);
+    ws.joined.bottomRows(extra_.out()).leftCols(n) = extra_.output(ws.extra);
   }
-  auto output(EncoderWorkspace<S>& ws) const { return image_ ? conv_.output(ws.conv) : mlp_.output(ws.mlp); }
-  /// Parameter gradients (when `params`), and dX for vector encoders when given.
+  nn::ConstRef<S> output(EncoderWorkspace<S>& ws) const {
+    if (!image_) return mlp_.output(ws.mlp);
+    if (extra_inputs_ == 0) return conv_.output(ws.conv);
+    return ws.joined.leftCols(ws.conv.columns);
+  }
+  /// Parameter gradients (when `params`), and dX for the vector inputs (all of a vector encoder's; an image
+  /// encoder's extra inputs only — its bottom rows — the pixels being data) when given.
   void backward(const nn::ConstRef<S>& X, EncoderWorkspace<S>& ws, const nn::ConstRef<S>& dOut,
                 nn::MutRef<S>* dX = nullptr, bool params = true) {
-    if (image_) conv_.backward(X, ws.conv, dOut);
-    else mlp_.backward(X, ws.mlp, dOut, dX, params);
+    if (!image_) return mlp_.backward(X, ws.mlp, dOut, dX, params);
+    const nn::Index c = conv_.out();
+    if (params) conv_.backward(X.topRows(conv_.in()), ws.conv, dOut.topRows(c));
+    if (extra_inputs_ == 0) return;
+    if (dX != nullptr) {
+      nn::MutRef<S> dx = dX->bottomRows(extra_inputs_);
+      extra_.backward(X.bottomRows(extra_inputs_), ws.extra, dOut.bottomRows(extra_.out()), &dx, params);
+    } else {
+      extra_.backward(X.bottomRows(extra_inputs_), ws.extra, dOut.bottomRows(extra_.out()), nullptr, params);
+    }
   }
   template <class F>
   void for_each_parameter(const std::string& prefix, F&& f) {
-    if (image_) conv_.for_each_parameter(prefix, f);
-    else mlp_.for_each_parameter(prefix, f);
+    if (!image_) return mlp_.for_each_parameter(prefix, f);
+    conv_.for_each_parameter(prefix, f);
+    if (extra_inputs_ > 0) extra_.for_each_parameter(nn::join_name(prefix, "action"), f);
   }
 
  private:
   bool image_ = false;
-  nn::Mlp<S> mlp_;
+  int extra_inputs_ = 0;
+  nn::Mlp<S> mlp_, extra_;
   nn::ConvEncoder<S> conv_;
 };
 
@@ -328,7 +363,8 @@ class Critic {
   Critic() = default;
   Critic(const ObservationShape& shape, int action_dim, bool discrete, const LearnerConfig& cfg, Rng& rng)
       : discrete_(discrete), action_dim_(action_dim), history_(shape, action_dim, cfg, rng),
-        shortcut_(shape, shape.is_image() ? 64 : cfg.critic_shortcut, rng, discrete ? 0 : action_dim) {
+        shortcut_(shape, shape.is_image() ? cfg.observation_embedding : cfg.critic_shortcut, rng, discrete ? 0 : action_dim,
+                  cfg.action_embedding) {
     if (cfg.critic_input == CriticInput::history_and_state) {
       require(shape.state_size >= 1, "critic_input", to_string(cfg.critic_input),
               "needs the size of the true state's features: build the agent with for_env<Env>() (a PrivilegedEnv)");

@@ -61,6 +61,8 @@ class Policy {
     const auto* hidden = require_tensor(info, "actor.mlp.0.weight", what, "the actor's first layer");
     cfg.mlp_hidden = static_cast<int>(hidden->rows);
     if (!shape.is_image()) cfg.observation_embedding = static_cast<int>(require_tensor(info, "actor.shortcut.0.weight", what, "the shortcut")->rows);
+    else if (shape.image == nn::ImageShape{84, 84, 3})  // the pixel CNN's width (the Minigrid CNN's is fixed)
+      cfg.observation_embedding = static_cast<int>(require_tensor(info, "actor.shortcut.linear.weight", what, "the shortcut CNN's linear layer")->rows);
     const auto* memory = info.find("actor.history.memory.weight_hh_l0");
     if constexpr (MemoryT::markovian) {
       if (memory != nullptr)

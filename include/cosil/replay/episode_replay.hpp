@@ -1,7 +1,8 @@
 // cosil/replay/episode_replay.hpp — the episode replay buffer (docs/algorithms.md §1.2, §1.3).
 //
 // Whole episodes: T + 1 observations (each stored once, in the observation space's own scalar type — uint8
-// for grids and images), T + 1 expert actions (the last observation's too [D1]), T actions, T rewards and
+// for grids —, or packed by the space when it is a PackedObservationSpace — Block-Picking's images keep one value
+// per broadcast channel, cosil/core/spaces.hpp), T + 1 expert actions (the last observation's too [D1]), T actions, T rewards and
 // the terminated flags; an episode that hit the limit is truncated (its last transition bootstraps).
 // Discrete actions are stored as action numbers. Capacity is counted in transitions; when it is exceeded the
 // oldest whole episodes are evicted. Sampling draws B episodes uniformly with replacement and packs them into
@@ -27,14 +28,30 @@
 
 namespace cosil {
 
+namespace detail {
+template <class Space, bool packed = PackedObservationSpace<Space>>
+struct stored_observation {
+  using type = typename Space::Scalar;
+  static constexpr int size = Space::size;
+};
+template <class Space>
+struct stored_observation<Space, true> {
+  using type = typename Space::packed_scalar;
+  static constexpr int size = Space::packed_size;
+};
+}  // namespace detail
+
 template <class ObservationSpaceT, class ActionSpaceT>
 struct Episode {
-  using ObsScalar = typename ObservationSpaceT::Scalar;
+  static constexpr bool packed = PackedObservationSpace<ObservationSpaceT>;
+  /// What one observation is stored as: stored_size values of ObsScalar (its own, or the packed form).
+  using ObsScalar = typename detail::stored_observation<ObservationSpaceT>::type;
+  static constexpr int stored_size = detail::stored_observation<ObservationSpaceT>::size;
   using StoredAction = std::conditional_t<ActionSpaceT::is_discrete, std::int32_t, float>;
   static constexpr int obs_size = ObservationSpaceT::size;
   static constexpr int action_width = ActionSpaceT::is_discrete ? 1 : ActionSpaceT::size;
 
-  std::vector<ObsScalar> observations;       // (T + 1) × obs_size
+  std::vector<ObsScalar> observations;       // (T + 1) × stored_size
   std::vector<StoredAction> expert_actions;  // (T + 1) × action_width
   std::vector<StoredAction> actions;         // T × action_width
   std::vector<float> rewards;                // T
@@ -60,7 +77,7 @@ struct Episode {
   /// o_0 and μ(s_0).
   void begin(const typename ObservationSpaceT::Observation& o, const typename ActionSpaceT::Action& expert) {
     clear();
-    observations.insert(observations.end(), o.begin(), o.end());
+    store(o);
     push_action(expert_actions, expert);
   }
   /// a_t, r_t, d_t, then o_{t+1} and μ(s_{t+1}).
@@ -69,7 +86,7 @@ struct Episode {
     push_action(actions, a);
     rewards.push_back(static_cast<float>(r));
     terminated.push_back(terminal ? 1 : 0);
-    observations.insert(observations.end(), next.begin(), next.end());
+    store(next);
     push_action(expert_actions, expert);
     return_ += r;
   }
@@ -91,6 +108,15 @@ struct Episode {
   }
 
  private:
+  void store(const typename ObservationSpaceT::Observation& o) {
+    if constexpr (packed) {
+      const std::size_t at = observations.size();
+      observations.resize(at + static_cast<std::size_t>(stored_size));
+      ObservationSpaceT::pack(o, observations.data() + at);
+    } else {
+      observations.insert(observations.end(), o.begin(), o.end());
+    }
+  }
   static void push_action(std::vector<StoredAction>& v, const typename ActionSpaceT::Action& a) {
     if constexpr (ActionSpaceT::is_discrete) v.push_back(static_cast<std::int32_t>(a));
     else v.insert(v.end(), a.begin(), a.end());
@@ -102,6 +128,7 @@ class EpisodeReplay {
  public:
   using EpisodeT = Episode<ObservationSpaceT, ActionSpaceT>;
   static constexpr int obs_size = ObservationSpaceT::size;
+  static constexpr int stored_size = EpisodeT::stored_size;
   static constexpr int action_dim = ActionSpaceT::size;
 
   explicit EpisodeReplay(long capacity_transitions = 1'000'000) : capacity_(capacity_transitions) {
@@ -112,7 +139,7 @@ class EpisodeReplay {
   /// episode always stays).
   void add(EpisodeT episode) {
     require(episode.transitions() >= 1, "episode length", episode.transitions(), "must be >= 1 transition");
-    require(static_cast<int>(episode.observations.size()) == (episode.transitions() + 1) * obs_size,
+    require(static_cast<int>(episode.observations.size()) == (episode.transitions() + 1) * stored_size,
             "episode observations", episode.observations.size(), "must hold T + 1 observations");
     const std::size_t slots = static_cast<std::size_t>(episode.transitions() + 1);
     require(episode.states.size() % slots == 0, "episode states", episode.states.size(),
@@ -234,7 +261,7 @@ class EpisodeReplay {
       if (T < 1 || success > 1) throw IoError(r.what + ": episode " + std::to_string(i) + " has length " + std::to_string(T) + " and flag " + std::to_string(success) + " (corrupt)");
       e.success = success == 1;
       const std::size_t slots = std::size_t{T} + 1, aw = static_cast<std::size_t>(EpisodeT::action_width);
-      get_vector(r, e.observations, slots * static_cast<std::size_t>(obs_size));
+      get_vector(r, e.observations, slots * static_cast<std::size_t>(stored_size));
       get_vector(r, e.expert_actions, slots * aw);
       get_vector(r, e.actions, T * aw);
       get_vector(r, e.rewards, T);
@@ -322,8 +349,13 @@ class EpisodeReplay {
       const int T = w.transitions, t0 = w.start;
       for (int k = 0; k <= T; ++k) {
         const int col = out.layout.column(k, r), step = t0 + k;
-        for (int j = 0; j < obs_size; ++j)
-          out.observations(j, col) = static_cast<S>(e.observations[static_cast<std::size_t>(step * obs_size + j)]);
+        if constexpr (EpisodeT::packed) {
+          auto column = out.observations.col(col);
+          ObservationSpaceT::unpack(e.observations.data() + static_cast<std::size_t>(step) * stored_size, column);
+        } else {
+          for (int j = 0; j < obs_size; ++j)
+            out.observations(j, col) = static_cast<S>(e.observations[static_cast<std::size_t>(step * obs_size + j)]);
+        }
         set_action(out.expert_actions, col, e.expert_actions, step);
         for (int j = 0; j < state_size_; ++j)
           out.states(j, col) = static_cast<S>(e.states[static_cast<std::size_t>(step * state_size_ + j)]);

@@ -19,6 +19,8 @@ struct PaperDefaults {
   double target_divergence = 1.0;     ///< COSIL's D̄, in the domain's divergence units
   double target_entropy_ratio = 0.7;  ///< discrete SAC: H̄ = ratio × ln|A|
   int observation_embedding = 32;
+  int action_embedding = 8;
+  long replay_capacity = 1'000'000;  ///< transitions
 
   /// Writes these values into a learner's and a trainer's configuration (other fields stay as they are).
   void apply(LearnerConfig& learner, TrainConfig& train) const {
@@ -28,6 +30,8 @@ struct PaperDefaults {
     learner.target_divergence = target_divergence;
     learner.target_entropy_ratio = target_entropy_ratio;
     learner.observation_embedding = observation_embedding;
+    learner.action_embedding = action_embedding;
+    train.replay_capacity = replay_capacity;
     train.iterations = iterations;
     train.updates_per_step = updates_per_step;
     train.eval_interval = eval_interval;

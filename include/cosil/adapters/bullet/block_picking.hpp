@@ -62,7 +62,7 @@ struct BlockPickingOptions {
 class BlockPicking {
  public:
   using ActionSpace = Box<4>;  ///< (a_p, a_x, a_y, a_z): opening p = (a_p + 1)/2, motion 0.05·(a_x, a_y, a_z) m
-  using ObservationSpace = cosil::ObservationSpace<float, bp::image, bp::image, bp::channels>;
+  using ObservationSpace = bp::ObservationSpace;  ///< 84×84×3 floats, packed in the replay buffer
   using Observation = ObservationSpace::Observation;
   /// The expert's input: the movable block's centre, the end effector, the holding flag.
   struct State {
@@ -92,10 +92,12 @@ class BlockPicking {
   static constexpr double success_height = 0.08;
 
   /// §4.2: 2000 iterations (100,250 steps), ρ 0.2, γ 0.99, lr 3e-4, α lr 1e-3, evaluation every 4 iterations over
-  /// 10 episodes, D̄ = 0.1 (no usable reference value [D14]); the CNN embedding is 128 wide.
+  /// 10 episodes, D̄ = 0.1 (no usable reference value [D14]); the CNNs 128 wide, the action embedding 16, a replay
+  /// of 1e5 transitions.
   static constexpr PaperDefaults paper_defaults{.iterations = 2000, .updates_per_step = 0.2, .gamma = 0.99, .lr = 3e-4,
                                                 .alpha_lr = 1e-3, .eval_interval = 4, .eval_episodes = 10,
-                                                .target_divergence = 0.1, .observation_embedding = 128};
+                                                .target_divergence = 0.1, .observation_embedding = 128,
+                                                .action_embedding = 16, .replay_capacity = 100'000};
 
   explicit BlockPicking(BlockPickingOptions options = {}) : options_(options) {
     require(options.perlin_amplitude >= 0 && std::isfinite(options.perlin_amplitude), "perlin_amplitude", options.perlin_amplitude,
