@@ -35,9 +35,10 @@ template <class S>
 struct ConvWorkspace {
   Matrix<S> output;  // (positions·OC × N): HWC images, one per column
   const S* input = nullptr;  // the last forward's input (read again by backward: it must stay unchanged)
-  Matrix<S> weight;          // the weight with its columns in the products' patch order
+  Matrix<S> weight;          // the weight with its columns in the products' patch order (W'), from the forward
+  PackedLhs<S> packed_weight;  // W' (forward) or W'ᵀ (backward's dX), packed once and read by every thread
   Index input_stride = 0, columns = 0;
-  /// per thread: a block of patches in the kernel's packed format, the packed weight (or output gradient), a
+  /// per thread: a block of patches in the kernel's packed format, the block's packed output gradient (for dW), a
   /// partial weight gradient, a block of patch gradients
   struct Part {
     std::vector<S, Eigen::aligned_allocator<S>> panels;
@@ -102,15 +103,15 @@ class Conv2d {
     Eigen::Map<Matrix<S>> Y(ws.output.data(), oc, n * positions);
     Y.colwise() = bias_.value.col(0);
     permute_weight(ws);
+    ws.packed_weight.pack(ws.weight, false);
     const int parts = work_parts(ws, n);
     auto part = [&](int p) {
       auto& w = ws.parts[static_cast<std::size_t>(p)];
-      w.lhs.pack(ws.weight, false);
       const Index s0 = split_begin(n, parts, p), s1 = split_begin(n, parts, p + 1);
       for (Index c0 = s0 * positions; c0 < s1 * positions; c0 += block_columns) {
         const Index cols = std::min(block_columns, s1 * positions - c0);
         pack_patches(ws, c0, cols, w.panels);
-        w.lhs.multiply_packed(S(1), w.panels.data(), cols, Y.data() + c0 * oc, oc);
+        ws.packed_weight.multiply_packed(S(1), w.panels.data(), cols, Y.data() + c0 * oc, oc);
       }
     };
     thread_pool().run(parts, part);
@@ -125,8 +126,10 @@ class Conv2d {
     require_shape(dOut, output_.size(), n, "Conv2d output gradient");
     if (dOut.outerStride() != dOut.rows()) throw Error("Conv2d backward: the output gradient must be contiguous");
     const S* dY = dOut.data();  // (oc × n·positions), column-major
-    if (dX != nullptr) dX->setZero();
-    if (dX != nullptr) permute_weight(ws);
+    if (dX != nullptr) {
+      dX->setZero();
+      ws.packed_weight.pack(ws.weight, true);  // W'ᵀ (ckk × oc): the forward's permuted weight, unchanged since
+    }
     const int parts = work_parts(ws, n);
     auto part = [&](int p) {
       auto& w = ws.parts[static_cast<std::size_t>(p)];
@@ -145,14 +148,13 @@ class Conv2d {
         }
       }
       if (dX != nullptr) {
-        w.lhs.pack(ws.weight, true);  // W'ᵀ (ckk × oc)
         for (Index s = s0; s < s1; ++s) {  // col2im per sample, run by run: the transpose of the packing
           S* dx = dX->data() + s * dX->outerStride();
           for (Index q0 = 0; q0 < positions; q0 += block_columns) {
             const Index cols = std::min(block_columns, positions - q0);
             reserve_cols(w.dpatches, ckk, cols);
             const Eigen::Map<const Matrix<S>> dy(dY + (s * positions + q0) * oc, oc, cols);
-            w.lhs.multiply(S(1), dy, S(0), w.dpatches.leftCols(cols));
+            ws.packed_weight.multiply(S(1), dy, S(0), w.dpatches.leftCols(cols));
             const S* dp = w.dpatches.data();
             for (Index j = 0; j < cols; ++j) {
               S* run = dx + run_start_[static_cast<std::size_t>(q0 + j)];
@@ -196,11 +198,11 @@ class Conv2d {
     return ws.input + s * ws.input_stride + run_start_[static_cast<std::size_t>(c - s * positions)];
   }
   /// The patches of output columns [c0, c0 + cols) (column = sample·positions + position), C·k·k × cols, in the
-  /// kernel's packed format (pack_panels' layout, written directly, run by run).
+  /// kernel's packed format (rhs_panel_width's layout, written directly, run by run).
   void pack_patches(const ConvWorkspace<S>& ws, Index c0, Index cols, std::vector<S, Eigen::aligned_allocator<S>>& out) const {
     const Index ckk = weight_.value.cols(), L = run_length_;
     constexpr Index nr = rhs_panel_width<S>;
-    static_assert(nr == 4, "pack_panels' layout");
+    static_assert(nr == 4, "the packed layout written here is Eigen 3.4's for nr = 4 (see rhs_panel_width)");
     if (out.size() < static_cast<std::size_t>(ckk * block_columns)) out.resize(static_cast<std::size_t>(ckk * block_columns));
     S* o = out.data();
     const Index full = cols / nr * nr;
@@ -228,7 +230,7 @@ class Conv2d {
   void pack_patches_transposed(const ConvWorkspace<S>& ws, Index c0, Index cols, std::vector<S, Eigen::aligned_allocator<S>>& out) const {
     const Index ckk = weight_.value.cols(), L = run_length_;
     constexpr Index nr = rhs_panel_width<S>;
-    static_assert(nr == 4, "pack_panels' layout");
+    static_assert(nr == 4, "the packed layout written here is Eigen 3.4's for nr = 4 (see rhs_panel_width)");
     if (out.size() < static_cast<std::size_t>(ckk * block_columns)) out.resize(static_cast<std::size_t>(ckk * block_columns));
     const S* x[block_columns];
     for (Index j = 0; j < cols; ++j) x[j] = patch(ws, c0 + j);

@@ -149,8 +149,8 @@ class PackedLhs {
   Index rows() const { return m_; }
   Index depth() const { return k_; }
 
-  /// C (m × n) += alpha·op(A)·B for a right operand already packed in the kernel's panel format (pack_panels below
-  /// writes that format); runs on the calling thread.
+  /// C (m × n) += alpha·op(A)·B for a right operand already packed in the kernel's panel format (rhs_panel_width
+  /// below describes it); runs on the calling thread.
   void multiply_packed(S alpha, const S* packed_rhs, Index n, S* c, Index ldc) const {
     if (n == 0 || m_ == 0 || k_ == 0) return;
     COSIL_COUNT_MADDS(m_, n, k_);
@@ -192,24 +192,11 @@ class PackedLhs {
   Index m_ = 0, k_ = 0;
 };
 
-/// Columns per panel of the kernel's packed right operand (Eigen's gebp_traits::nr).
+/// Columns per panel of the kernel's packed right operand (Eigen's gebp_traits::nr). The layout multiply_packed
+/// reads, as Eigen 3.4's gemm_pack_rhs writes it for a column-major k × n operand with nr = 4: panels of 4 columns,
+/// each stored row by row (the panel's 4 values of row 0, then of row 1, …), then the remaining columns one after
+/// the other. Conv2d writes its implicit patch matrix straight into it (cosil/nn/conv.hpp).
 template <class S>
 inline constexpr Index rhs_panel_width = Eigen::internal::gebp_traits<S, S>::nr;
-
-/// Writes a k × n right operand in the kernel's packed format, value(row, column) giving each entry: panels of
-/// rhs_panel_width columns, each stored row by row (the panel's values of row 0, then of row 1, …), then the
-/// remaining columns one after the other. This is what Eigen's gemm_pack_rhs writes for a column-major operand, so
-/// an operand that exists only implicitly (a convolution's patches) is packed once, straight from its source.
-template <class S, class Value>
-void pack_panels(S* out, Index k, Index n, const Value& value) {
-  constexpr Index nr = rhs_panel_width<S>;
-  static_assert(nr == 4, "the panel layout written here is Eigen 3.4's for nr = 4 (gemm_pack_rhs, ColMajor)");
-  const Index full = n / nr * nr;
-  for (Index j = 0; j < full; j += nr)
-    for (Index r = 0; r < k; ++r)
-      for (Index c = 0; c < nr; ++c) *out++ = value(r, j + c);
-  for (Index j = full; j < n; ++j)
-    for (Index r = 0; r < k; ++r) *out++ = value(r, j);
-}
 
 }  // namespace cosil::nn
