@@ -127,7 +127,6 @@ class BlockPicking {
     world_ = std::make_unique<World>(*collision_config_, pose, slot_);
     t_ = 0;
     holding_ = false;
-    attached_ = false;
     last_reward_ = 0.0;
     return observe();
   }
@@ -152,7 +151,7 @@ class BlockPicking {
     // 3. the fingers towards the commanded opening; the command stays in force, so a block between the fingers
     //    stays squeezed (with at most finger_force) while the gripper moves on
     const double p = (static_cast<double>(a[0]) + 1.0) / 2.0;
-    if (attached_ && p * g_max > w.gap() + finger_tolerance) w.detach(), attached_ = false;  // opening: let go
+    if (p * g_max > w.gap() + finger_tolerance) w.detach();  // opening: let go of a carried block
     w.set_gap_target(p * g_max);
     double previous = w.gap();
     int stalled = 0;
@@ -170,8 +169,8 @@ class BlockPicking {
     const int held = w.held_block(holding_normal);
     holding_ = held >= 0;
     const bool holding_movable = held == w.movable_index();
-    if (holding_movable && !attached_ && p * g_max <= w.gap() + finger_tolerance) w.attach(), attached_ = true;
-    if (!holding_movable && attached_) w.detach(), attached_ = false;
+    if (holding_movable && p * g_max <= w.gap() + finger_tolerance) w.attach();
+    if (!holding_movable) w.detach();
     ++t_;
     // 5–6. reward, termination
     bool valid = true;
@@ -371,8 +370,9 @@ class BlockPicking {
         if (count[static_cast<std::size_t>(blk)] >= 2) return blk;
       return -1;
     }
-    /// Carries the movable block with the palm.
+    /// Carries the movable block with the palm (once: a block already carried stays as it is).
     void attach() {
+      if (attachment_) return;
       btRigidBody& block = *blocks_[static_cast<std::size_t>(movable_)];
       const btTransform in_palm = palm_->getWorldTransform().inverse() * block.getWorldTransform();
       btTransform in_block;
@@ -380,6 +380,7 @@ class BlockPicking {
       attachment_ = std::make_unique<btFixedConstraint>(*palm_, block, in_palm, in_block);
       world_->addConstraint(attachment_.get(), true);
     }
+    /// Lets the carried block go (nothing when none is).
     void detach() {
       if (!attachment_) return;
       world_->removeConstraint(attachment_.get());
@@ -450,7 +451,7 @@ class BlockPicking {
   std::unique_ptr<World> world_;
   Rng noise_rng_;
   int slot_ = 0, t_ = 0;
-  bool holding_ = false, attached_ = false;
+  bool holding_ = false;
   double last_reward_ = 0.0;
 };
 
