@@ -98,6 +98,13 @@ TEST_CASE("a full update allocates nothing after the first call (discrete SAC, G
   CHECK(allocations_per_update<Agent, cosil::ObservationSpace<std::uint8_t, 7, 7, 3>, cosil::Discrete<3>>(1) == 0);
 }
 
+TEST_CASE("a pixel COSIL update (Block-Picking's 84x84x3 CNNs) allocates nothing after the first call", "[alloc]") {
+  // the convolutions' per-thread panels, the critic's in-place column reads, the fused ReLU and the threaded flatten
+  using Agent = cosil::Learner<cosil::SquaredDistance, cosil::Box<4>, cosil::memory::Lstm<128>>;
+  CHECK(allocations_per_update<Agent, cosil::ObservationSpace<float, 84, 84, 3>, cosil::Box<4>>(1) == 0);
+  CHECK(allocations_per_update<Agent, cosil::ObservationSpace<float, 84, 84, 3>, cosil::Box<4>>(2) == 0);
+}
+
 TEST_CASE("TD3, DAgger and the Markovian updates allocate nothing after the first call", "[alloc]") {
   using Obs = cosil::ObservationSpace<float, 3>;
   using Td3 = cosil::Td3<cosil::Box<1>, cosil::memory::Lstm<128>>;

@@ -66,7 +66,7 @@ TEMPLATE_TEST_CASE("the Minigrid encoder (conv, max-pool, flatten) matches PyTor
   ConvEncoderWorkspace<S> ws;
   enc.forward(X, ws);
   CHECK(max_error(enc.output(ws), fx.columns<double>("y")) <= test::fixture_tolerance<S>());
-  enc.backward(X, ws, C);
+  enc.backward(ws, C);
   for (std::size_t k = 0; k < 3; ++k) {
     const std::string name = "grad_conv" + std::to_string(k);
     CHECK(max_error(enc.convolutions()[k].weight().grad, fx[name + ".weight"]) <= test::fixture_tolerance<S>());
@@ -112,7 +112,7 @@ TEMPLATE_TEST_CASE("the Block-Picking pixel encoder matches PyTorch", "[nn][fixt
   ConvEncoderWorkspace<S> ws;
   enc.forward(X, ws);
   CHECK(max_error(enc.output(ws), fx.columns<double>("y")) <= test::fixture_tolerance<S>());
-  enc.backward(X, ws, C);
+  enc.backward(ws, C);
   // the gradients are sums over up to 2·400 positions: float keeps ~1e-5 relative accuracy on them
   for (std::size_t k = 0; k < 3; ++k) {
     const std::string name = "grad_conv" + std::to_string(k);

@@ -2,6 +2,8 @@
 // relative error ≤ 1e-6 (issue #3). The loss is L = Σ C ⊙ output for a fixed random C.
 #include <catch2/catch.hpp>
 
+#include <vector>
+
 #include "cosil/core/rng.hpp"
 #include "cosil/nn/packed.hpp"
 #include "cosil/nn/encoder.hpp"
@@ -133,6 +135,68 @@ TEST_CASE("Conv2d (kernel 3, stride 2) and MaxPool2d: finite differences", "[nn]
   CHECK(relative_error(dX, numerical_gradient<double>(X, pool_loss)) <= tolerance);
 }
 
+TEST_CASE("Conv2d with the fused ReLU: finite differences, and the backward that matches its forward", "[nn][gradcheck]") {
+  Rng rng(5);
+  Conv2d<double> conv({9, 8, 3}, 4, 3, 2);
+  init_pytorch_default(conv, rng);
+  M X = random_matrix(9 * 8 * 3, 3, rng);
+  const M C = random_matrix(conv.output_shape().size(), 3, rng);
+  ConvWorkspace<double> ws;
+  auto loss = [&] {
+    conv.forward(X, ws, /*relu=*/true);
+    return (conv.output(ws).array() * C.array()).sum();
+  };
+  loss();
+  CHECK((conv.output(ws).array() > 0).count() > 0);
+  CHECK((conv.output(ws).array() == 0).count() > 0);  // both sides of the ReLU are exercised
+  M dX(X.rows(), X.cols()), dC = C;
+  MutRef<double> dx = dX;
+  conv.backward_through_relu(ws, dC, &dx, false);
+  CHECK(relative_error(dX, numerical_gradient<double>(X, loss)) <= tolerance);
+  check_parameters(conv, loss, [&] {
+    loss();
+    M scratch = C;
+    conv.backward_through_relu(ws, scratch, nullptr);
+  });
+  // the fused forward is the unfused one followed by the ReLU, bit for bit
+  ConvWorkspace<double> plain;
+  conv.forward(X, plain);
+  const M relu = conv.output(plain).cwiseMax(0.0);
+  conv.forward(X, ws, true);
+  CHECK(conv.output(ws) == relu);
+  // a backward that does not match the forward is refused
+  M scratch = C;
+  CHECK_THROWS_WITH(conv.backward(ws, C, nullptr), Catch::Contains("backward_through_relu"));
+  CHECK_THROWS_WITH(conv.backward_through_relu(plain, scratch, nullptr), Catch::Contains("applied no ReLU"));
+}
+
+TEST_CASE("Conv2d on selected input columns reads them in place: the results of the gathered copy", "[nn]") {
+  Rng rng(6);
+  Conv2d<double> conv({9, 8, 3}, 4, 3, 2);
+  init_pytorch_default(conv, rng);
+  const M X = random_matrix(9 * 8 * 3, 5, rng);
+  const std::vector<int> cols = {4, 1, 1, 3};
+  M gathered(X.rows(), 4);
+  for (int c = 0; c < 4; ++c) gathered.col(c) = X.col(cols[static_cast<std::size_t>(c)]);
+  const M C = random_matrix(conv.output_shape().size(), 4, rng);
+  ConvWorkspace<double> a, b;
+  conv.forward(gathered, a, true);
+  conv.forward(X, b, true, cols);
+  CHECK(conv.output(b) == conv.output(a));
+  M ca = C, cb = C;
+  conv.weight().grad.setZero();
+  conv.bias().grad.setZero();
+  conv.backward_through_relu(a, ca, nullptr);
+  const M dW = conv.weight().grad, db = conv.bias().grad;
+  conv.weight().grad.setZero();
+  conv.bias().grad.setZero();
+  conv.backward_through_relu(b, cb, nullptr);
+  CHECK(conv.weight().grad == dW);
+  CHECK(conv.bias().grad == db);
+  const std::vector<int> bad = {0, 5};
+  CHECK_THROWS_WITH(conv.forward(X, b, true, bad), Catch::Contains("Conv2d input column = 5"));
+}
+
 TEST_CASE("the Minigrid encoder: finite differences for every parameter", "[nn][gradcheck]") {
   Rng rng(4);
   auto enc = ConvEncoder<double>::minigrid();
@@ -146,7 +210,7 @@ TEST_CASE("the Minigrid encoder: finite differences for every parameter", "[nn][
   };
   check_parameters(enc, loss, [&] {
     loss();
-    enc.backward(X, ws, C);
+    enc.backward(ws, C);
   });
 }
 

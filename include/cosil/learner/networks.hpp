@@ -9,6 +9,7 @@
 // vectors, the Minigrid CNN (64) for 7×7×3 grids (§3.3).
 #pragma once
 
+#include <span>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -81,6 +82,8 @@ struct EncoderWorkspace {
   nn::ConvEncoderWorkspace<S> conv;
   nn::MlpWorkspace<S> extra;  // an image encoder's extra inputs (the pixel critic's action)
   nn::Matrix<S> joined;       // [CNN(o); ReLU(Linear(extra))]
+  nn::Matrix<S> gathered, d_gathered;  // forward_columns' input: [o; extra] at the columns (vector), the extra (image)
+  nn::Index columns = 0, extra_rows = 0;
 };
 
 /// The observation encoders of §3.3: ReLU(Linear(in → width)) for vectors (the extra inputs, a continuous critic's
@@ -137,7 +140,7 @@ class ObservationEncoder {
                 nn::MutRef<S>* dX = nullptr, bool params = true) {
     if (!image_) return mlp_.backward(X, ws.mlp, dOut, dX, params);
     const nn::Index c = conv_.out();
-    if (params) conv_.backward(X.topRows(conv_.in()), ws.conv, dOut.topRows(c));
+    if (params) conv_.backward(ws.conv, dOut.topRows(c));
     if (extra_inputs_ == 0) return;
     if (dX != nullptr) {
       nn::MutRef<S> dx = dX->bottomRows(extra_inputs_);
@@ -146,6 +149,51 @@ class ObservationEncoder {
       extra_.backward(X.bottomRows(extra_inputs_), ws.extra, dOut.bottomRows(extra_.out()), nullptr, params);
     }
   }
+  /// The encoder at X's columns `cols` (sample c is X(:, cols[c])), with `extra` (its extra inputs × n) as the
+  /// extra inputs of an encoder that takes them (null otherwise). An image encoder reads the images in place — the
+  /// pixel critic's shortcut at the transition slots copies no image — and keeps a copy of the small extra block;
+  /// a vector encoder gathers [X(:, cols); extra] into ws.gathered. backward_columns is the matching backward.
+  void forward_columns(const nn::ConstRef<S>& X, std::span<const int> cols, const nn::Matrix<S>* extra,
+                       EncoderWorkspace<S>& ws) const {
+    const nn::Index n = static_cast<nn::Index>(cols.size()), o = X.rows();
+    const nn::Index extra_rows = image_ ? extra_inputs_ : mlp_.in() - o;
+    require(extra_rows >= 0, "encoder input size", o, "is larger than the encoder's input");
+    require(extra_rows == 0 ? extra == nullptr : extra != nullptr && extra->rows() == extra_rows && extra->cols() >= n,
+            "encoder extra inputs", extra ? extra->rows() : 0, "do not match the encoder's extra inputs");
+    ws.columns = n;
+    ws.extra_rows = extra_rows;
+    if (!image_) {
+      nn::reserve_cols(ws.gathered, mlp_.in(), n);
+      for (nn::Index c = 0; c < n; ++c) ws.gathered.col(c).head(o) = X.col(cols[static_cast<std::size_t>(c)]);
+      if (extra_rows > 0) ws.gathered.bottomRows(extra_rows).leftCols(n) = extra->leftCols(n);
+      return mlp_.forward(ws.gathered.leftCols(n), ws.mlp);
+    }
+    conv_.forward(X, ws.conv, cols);
+    if (extra_rows == 0) return;
+    nn::reserve_cols(ws.gathered, extra_rows, n);
+    ws.gathered.leftCols(n) = extra->leftCols(n);
+    extra_.forward(ws.gathered.leftCols(n), ws.extra);
+    nn::reserve_cols(ws.joined, out(), n);
+    ws.joined.topRows(conv_.out()).leftCols(n) = conv_.output(ws.conv);
+    ws.joined.bottomRows(extra_.out()).leftCols(n) = extra_.output(ws.extra);
+  }
+  /// The backward of forward_columns: parameter gradients when `params`; with `extra_gradient`, the gradient
+  /// w.r.t. the extra inputs too, returned as a block of ws.d_gathered (extra rows × n; empty without).
+  auto backward_columns(EncoderWorkspace<S>& ws, const nn::ConstRef<S>& dOut, bool extra_gradient, bool params = true) {
+    const nn::Index n = ws.columns, e = ws.extra_rows;
+    const nn::Index rows = image_ ? e : mlp_.in();  // ws.gathered's rows
+    nn::reserve_cols(ws.d_gathered, rows, n);
+    nn::MutRef<S> dx = ws.d_gathered.leftCols(n);
+    nn::MutRef<S>* want = extra_gradient && e > 0 ? &dx : nullptr;
+    if (!image_) {
+      mlp_.backward(ws.gathered.leftCols(n), ws.mlp, dOut, want, params);
+    } else {
+      if (params) conv_.backward(ws.conv, dOut.topRows(conv_.out()));
+      if (e > 0) extra_.backward(ws.gathered.leftCols(n), ws.extra, dOut.bottomRows(extra_.out()), want, params);
+    }
+    return ws.d_gathered.bottomRows(e).leftCols(n);
+  }
+
   template <class F>
   void for_each_parameter(const std::string& prefix, F&& f) {
     if (!image_) return mlp_.for_each_parameter(prefix, f);
@@ -345,8 +393,7 @@ class Actor {
 template <class S, class Rnn>
 struct CriticWorkspace {
   HistoryWorkspace<S, Rnn> history;
-  nn::Matrix<S> shortcut_input, d_shortcut_input;  // [o; a] (continuous) or o, at the transition columns
-  EncoderWorkspace<S> shortcut;
+  EncoderWorkspace<S> shortcut;  // the shortcut at the transition columns: [o; a] (continuous) or o
   nn::Matrix<S> state_input;  // the true state's features at those columns (asymmetric critic)
   nn::MlpWorkspace<S> state;
   nn::Matrix<S> head_input, d_head_input, d_hidden;
@@ -398,8 +445,7 @@ class Critic {
   template <class Cols>
   void forward_heads(const nn::ConstRef<S>& obs, const Cols& cols, const nn::Matrix<S>* actions, CriticWorkspace<S, Rnn>& ws,
                      const nn::Matrix<S>* states = nullptr) const {
-    const nn::Index n = static_cast<nn::Index>(cols.size()), H = history_.hidden(), o = obs.rows(), E = state_width();
-    nn::reserve_cols(ws.shortcut_input, o + (discrete_ ? 0 : action_dim_), n);
+    const nn::Index n = static_cast<nn::Index>(cols.size()), H = history_.hidden(), E = state_width();
     nn::reserve_cols(ws.head_input, H + shortcut_.out() + E, n);
     const auto memory = history_.output(ws.history);
     if (E > 0) {
@@ -410,12 +456,10 @@ class Critic {
     }
     for (nn::Index c = 0; c < n; ++c) {
       const auto src = static_cast<nn::Index>(cols[static_cast<std::size_t>(c)]);
-      ws.shortcut_input.col(c).head(o) = obs.col(src);
       ws.head_input.col(c).head(H) = memory.col(src);
       if (E > 0) ws.state_input.col(c) = states->col(src);
     }
-    if (!discrete_) ws.shortcut_input.bottomRows(action_dim_).leftCols(n) = actions->leftCols(n);
-    shortcut_.forward(ws.shortcut_input.leftCols(n), ws.shortcut);
+    shortcut_.forward_columns(obs, std::span<const int>(cols.data(), cols.size()), discrete_ ? nullptr : actions, ws.shortcut);
     ws.head_input.middleRows(H, shortcut_.out()).leftCols(n) = shortcut_.output(ws.shortcut);
     if (E > 0) {
       state_.forward(ws.state_input.leftCols(n), ws.state);
@@ -431,7 +475,7 @@ class Critic {
                 const Cols& cols, CriticWorkspace<S, Rnn>& ws) {
     const nn::Index n = static_cast<nn::Index>(cols.size()), H = history_.hidden();
     head_input_gradient(ws, n, true);
-    shortcut_.backward(ws.shortcut_input.leftCols(n), ws.shortcut, ws.d_head_input.middleRows(H, shortcut_.out()).leftCols(n));
+    shortcut_.backward_columns(ws.shortcut, ws.d_head_input.middleRows(H, shortcut_.out()).leftCols(n), false);
     if (state_width() > 0)  // the features are data: parameter gradients only
       state_.backward(ws.state_input.leftCols(n), ws.state, ws.d_head_input.bottomRows(state_width()).leftCols(n), nullptr);
     nn::reserve_cols(ws.d_hidden, H, obs.cols());
@@ -445,11 +489,8 @@ class Critic {
   /// gradients (the actor update, §1.5 step 3). Returns the |A| × N gradient block.
   auto action_gradient(CriticWorkspace<S, Rnn>& ws, nn::Index n) {
     head_input_gradient(ws, n, false);
-    nn::reserve_cols(ws.d_shortcut_input, ws.shortcut_input.rows(), n);
-    nn::MutRef<S> dx = ws.d_shortcut_input.leftCols(n);
-    shortcut_.backward(ws.shortcut_input.leftCols(n), ws.shortcut,
-                       ws.d_head_input.middleRows(history_.hidden(), shortcut_.out()).leftCols(n), &dx, false);
-    return ws.d_shortcut_input.bottomRows(action_dim_).leftCols(n);
+    return shortcut_.backward_columns(ws.shortcut, ws.d_head_input.middleRows(history_.hidden(), shortcut_.out()).leftCols(n),
+                                      true, false);
   }
 
   template <class F>

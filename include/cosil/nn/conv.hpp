@@ -13,7 +13,9 @@
 // permutes HWC into PyTorch's CHW order, so a following Linear layer has PyTorch's weights too.
 #pragma once
 
+#include <algorithm>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -38,6 +40,8 @@ struct ConvWorkspace {
   Matrix<S> weight;          // the weight with its columns in the products' patch order (W'), from the forward
   PackedLhs<S> packed_weight;  // W' (forward) or W'ᵀ (backward's dX), packed once and read by every thread
   Index input_stride = 0, columns = 0;
+  bool relu = false;  // the forward applied the ReLU (backward_through_relu undoes it)
+  std::vector<int> sample_columns;  // the input column of each sample, when the forward read selected columns
   /// per thread: a block of patches in the kernel's packed format, the block's packed output gradient (for dW), a
   /// partial weight gradient, a block of patch gradients
   struct Part {
@@ -93,15 +97,26 @@ class Conv2d {
   /// X: (input.size() × N) HWC images. Output: ws.output.leftCols(N), (output.size() × N) HWC images.
   /// Y = W·P + b, with the patches P written block by block straight into the product kernel's packed format
   /// (im2col and packing in one pass, in cache): no patch matrix is stored; backward rebuilds the blocks from X.
-  void forward(const ConstRef<S>& X, ConvWorkspace<S>& ws) const {
-    const Index n = X.cols(), positions = output_.height * output_.width, oc = output_.channels;
-    require_shape(X, input_.size(), n, "Conv2d input");
+  /// relu = true applies the ReLU that follows every convolution of an encoder to each block of Y right after
+  /// its product, while the block is in cache (then backward_through_relu is the matching backward). The bias is
+  /// written block by block too, so Y is written once instead of three passes (bias, product, ReLU).
+  ///
+  /// `columns` (optional): the samples are X's columns columns[0], columns[1], …, read in place (the learner's
+  /// critic encodes the images of the transition slots without copying them out of the batch).
+  void forward(const ConstRef<S>& X, ConvWorkspace<S>& ws, bool relu = false, std::span<const int> columns = {}) const {
+    const Index n = columns.empty() ? X.cols() : static_cast<Index>(columns.size()),
+                positions = output_.height * output_.width, oc = output_.channels;
+    if (X.rows() != input_.size()) require_shape(X, input_.size(), X.cols(), "Conv2d input");
+    ws.sample_columns.assign(columns.begin(), columns.end());
+    for (const int c : columns)
+      if (c < 0 || c >= X.cols())
+        throw Error(cosil::detail::concat("Conv2d input column = ", c, ": must be in [0, ", X.cols(), ")"));
     reserve_cols(ws.output, output_.size(), n);
     ws.columns = n;
     ws.input = X.data();
     ws.input_stride = X.outerStride();
-    Eigen::Map<Matrix<S>> Y(ws.output.data(), oc, n * positions);
-    Y.colwise() = bias_.value.col(0);
+    ws.relu = relu;
+    S* Y = ws.output.data();  // (oc × n·positions), column-major
     permute_weight(ws);
     ws.packed_weight.pack(ws.weight, false);
     const int parts = work_parts(ws, n);
@@ -110,8 +125,11 @@ class Conv2d {
       const Index s0 = split_begin(n, parts, p), s1 = split_begin(n, parts, p + 1);
       for (Index c0 = s0 * positions; c0 < s1 * positions; c0 += block_columns) {
         const Index cols = std::min(block_columns, s1 * positions - c0);
+        Eigen::Map<Matrix<S>> y(Y + c0 * oc, oc, cols);
+        y.colwise() = bias_.value.col(0);
         pack_patches(ws, c0, cols, w.panels);
-        ws.packed_weight.multiply_packed(S(1), w.panels.data(), cols, Y.data() + c0 * oc, oc);
+        ws.packed_weight.multiply_packed(S(1), w.panels.data(), cols, y.data(), oc);
+        if (relu) y = y.cwiseMax(S(0));
       }
     };
     thread_pool().run(parts, part);
@@ -120,16 +138,46 @@ class Conv2d {
   auto output(ConvWorkspace<S>& ws) const { return ws.output.leftCols(ws.columns); }
 
   /// dOut: (output.size() × N), contiguous. Accumulates dW, db (the patches rebuilt from the forward's input);
-  /// writes dX when given (col2im of Wᵀ·dY, block by block).
+  /// writes dX when given (col2im of Wᵀ·dY, block by block). For a forward without the fused ReLU.
   void backward(ConvWorkspace<S>& ws, const ConstRef<S>& dOut, MutRef<S>* dX, bool parameter_gradients = true) {
-    const Index n = ws.columns, positions = output_.height * output_.width, oc = output_.channels, ckk = weight_.value.cols();
-    require_shape(dOut, output_.size(), n, "Conv2d output gradient");
+    if (ws.relu) throw Error("Conv2d backward: the forward applied the ReLU; use backward_through_relu");
+    require_shape(dOut, output_.size(), ws.columns, "Conv2d output gradient");
     if (dOut.outerStride() != dOut.rows()) throw Error("Conv2d backward: the output gradient must be contiguous");
-    const S* dY = dOut.data();  // (oc × n·positions), column-major
+    backward_blocks(ws, dOut.data(), nullptr, dX, parameter_gradients);
+  }
+  /// The backward of forward(X, ws, relu = true): dOut holds the gradient w.r.t. the ReLU's output; it is scratch,
+  /// turned in place, block by block inside the threads, into the gradient w.r.t. the convolution's output
+  /// (× [Y > 0]) where the backward uses it.
+  void backward_through_relu(ConvWorkspace<S>& ws, MutRef<S> dOut, MutRef<S>* dX, bool parameter_gradients = true) {
+    if (!ws.relu) throw Error("Conv2d backward_through_relu: the forward applied no ReLU; use backward");
+    require_shape(dOut, output_.size(), ws.columns, "Conv2d output gradient");
+    if (dOut.outerStride() != dOut.rows()) throw Error("Conv2d backward: the output gradient must be contiguous");
+    backward_blocks(ws, dOut.data(), dOut.data(), dX, parameter_gradients);
+  }
+
+  template <class F>
+  void for_each_parameter(const std::string& prefix, F&& f) {
+    f(join_name(prefix, "weight"), weight_);
+    f(join_name(prefix, "bias"), bias_);
+  }
+
+ private:
+  /// The backward's work, split over the threads by samples. dY: oc × n·positions, column-major. `masked`: null,
+  /// or dY itself, whose blocks then get the ReLU's gradient (× [Y > 0]) in place before their first use. Each
+  /// thread zeroes its own samples' dX just before their col2im (in cache).
+  void backward_blocks(ConvWorkspace<S>& ws, const S* dY, S* masked, MutRef<S>* dX, bool parameter_gradients) {
+    const Index n = ws.columns, positions = output_.height * output_.width, oc = output_.channels, ckk = weight_.value.cols();
     if (dX != nullptr) {
-      dX->setZero();
+      require_shape(*dX, input_.size(), n, "Conv2d input gradient");
       ws.packed_weight.pack(ws.weight, true);  // W'ᵀ (ckk × oc): the forward's permuted weight, unchanged since
     }
+    const S* Y = ws.output.data();
+    const bool mask = masked != nullptr;
+    const auto apply_mask = [&](Index c0, Index cols) {
+      S* d = masked + c0 * oc;
+      const S* y = Y + c0 * oc;
+      for (Index k = 0; k < cols * oc; ++k) d[k] = y[k] > S(0) ? d[k] : S(0);
+    };
     const int parts = work_parts(ws, n);
     auto part = [&](int p) {
       auto& w = ws.parts[static_cast<std::size_t>(p)];
@@ -139,6 +187,7 @@ class Conv2d {
         w.dbias.setZero(oc, 1);
         for (Index c0 = s0 * positions; c0 < s1 * positions; c0 += block_columns) {
           const Index cols = std::min(block_columns, s1 * positions - c0);
+          if (mask) apply_mask(c0, cols);
           const Eigen::Map<const Matrix<S>> dy(dY + c0 * oc, oc, cols);
           w.dbias.col(0) += dy.rowwise().sum();
           // dW += dY_block · P_blockᵀ: the block's dY is the packed left operand, Pᵀ (cols × ckk) the right one
@@ -150,8 +199,10 @@ class Conv2d {
       if (dX != nullptr) {
         for (Index s = s0; s < s1; ++s) {  // col2im per sample, run by run: the transpose of the packing
           S* dx = dX->data() + s * dX->outerStride();
+          std::fill(dx, dx + input_.size(), S(0));
           for (Index q0 = 0; q0 < positions; q0 += block_columns) {
             const Index cols = std::min(block_columns, positions - q0);
+            if (mask && !parameter_gradients) apply_mask(s * positions + q0, cols);
             reserve_cols(w.dpatches, ckk, cols);
             const Eigen::Map<const Matrix<S>> dy(dY + (s * positions + q0) * oc, oc, cols);
             ws.packed_weight.multiply(S(1), dy, S(0), w.dpatches.leftCols(cols));
@@ -173,14 +224,6 @@ class Conv2d {
         bias_.grad += part_grad.dbias;
       }
   }
-
-  template <class F>
-  void for_each_parameter(const std::string& prefix, F&& f) {
-    f(join_name(prefix, "weight"), weight_);
-    f(join_name(prefix, "bias"), bias_);
-  }
-
- private:
   /// The number of threads sharing the samples (each takes a contiguous range), and their workspaces.
   int work_parts(ConvWorkspace<S>& ws, Index n) const {
     const double madds = static_cast<double>(n) * output_.size() * weight_.value.cols();
@@ -195,7 +238,8 @@ class Conv2d {
   /// Output column c's patch: `kernel` runs of run_length_ values, from this pointer on, row_stride_ apart.
   const S* patch(const ConvWorkspace<S>& ws, Index c) const {
     const Index positions = output_.height * output_.width, s = c / positions;
-    return ws.input + s * ws.input_stride + run_start_[static_cast<std::size_t>(c - s * positions)];
+    const Index column = ws.sample_columns.empty() ? s : ws.sample_columns[static_cast<std::size_t>(s)];
+    return ws.input + column * ws.input_stride + run_start_[static_cast<std::size_t>(c - s * positions)];
   }
   /// The patches of output columns [c0, c0 + cols) (column = sample·positions + position), C·k·k × cols, in the
   /// kernel's packed format (rhs_panel_width's layout, written directly, run by run).
@@ -235,17 +279,25 @@ class Conv2d {
     const S* x[block_columns];
     for (Index j = 0; j < cols; ++j) x[j] = patch(ws, c0 + j);
     const auto at = [&](Index j, Index q) { return x[j][(q / L) * row_stride_ + q % L]; };
-    S* o = out.data();
     const Index full = ckk / nr * nr;
-    for (Index q = 0; q < full; q += nr) {
-      if (q % L + nr <= L) {  // the panel's 4 rows are consecutive values of one run
-        const Index offset = (q / L) * row_stride_ + q % L;
-        for (Index j = 0; j < cols; ++j, o += nr) std::copy(x[j] + offset, x[j] + offset + nr, o);
-      } else {
-        for (Index j = 0; j < cols; ++j, o += nr)
-          for (Index c = 0; c < nr; ++c) o[c] = at(j, q + c);
+    // Column groups of 16: the group's patches (16 × ckk values, ≤ 37 KB for Block-Picking) stay in L1 while all
+    // the panels are written, each panel receiving 16 consecutive 4-value entries (one pass over the patches
+    // instead of one per panel).
+    constexpr Index group = 16;
+    for (Index j0 = 0; j0 < cols; j0 += group) {
+      const Index j1 = std::min(cols, j0 + group);
+      for (Index q = 0; q < full; q += nr) {
+        S* o = out.data() + q * cols + j0 * nr;
+        if (q % L + nr <= L) {  // the panel's 4 rows are consecutive values of one run
+          const Index offset = (q / L) * row_stride_ + q % L;
+          for (Index j = j0; j < j1; ++j, o += nr) std::copy(x[j] + offset, x[j] + offset + nr, o);
+        } else {
+          for (Index j = j0; j < j1; ++j, o += nr)
+            for (Index c = 0; c < nr; ++c) o[c] = at(j, q + c);
+        }
       }
     }
+    S* o = out.data() + full * cols;
     for (Index q = full; q < ckk; ++q)
       for (Index j = 0; j < cols; ++j) *o++ = at(j, q);
   }
@@ -326,21 +378,26 @@ class MaxPool2d {
   std::vector<int> window_;
 };
 
-/// HWC → CHW (PyTorch's flatten order of an NCHW tensor), and back for the gradient.
+/// HWC → CHW (PyTorch's flatten order of an NCHW tensor), and back for the gradient; the samples split over the
+/// engine's threads.
 struct Flatten {
   template <class S>
   static void forward(ImageShape shape, const ConstRef<S>& X, MutRef<S> Y) {
     const Index hw = shape.height * shape.width, C = shape.channels;
-    for (Index s = 0; s < X.cols(); ++s)
-      for (Index p = 0; p < hw; ++p)
-        for (Index c = 0; c < C; ++c) Y(c * hw + p, s) = X(p * C + c, s);
+    parallel_ranges(X.cols(), static_cast<double>(X.size()), [&](Index s0, Index s1) {
+      for (Index s = s0; s < s1; ++s)  // per sample: Y (hw × C) = X (C × hw)ᵀ
+        Eigen::Map<Matrix<S>>(Y.data() + s * Y.outerStride(), hw, C) =
+            Eigen::Map<const Matrix<S>>(X.data() + s * X.outerStride(), C, hw).transpose();
+    });
   }
   template <class S>
   static void backward(ImageShape shape, const ConstRef<S>& dY, MutRef<S> dX) {
     const Index hw = shape.height * shape.width, C = shape.channels;
-    for (Index s = 0; s < dY.cols(); ++s)
-      for (Index p = 0; p < hw; ++p)
-        for (Index c = 0; c < C; ++c) dX(p * C + c, s) = dY(c * hw + p, s);
+    parallel_ranges(dY.cols(), static_cast<double>(dY.size()), [&](Index s0, Index s1) {
+      for (Index s = s0; s < s1; ++s)
+        Eigen::Map<Matrix<S>>(dX.data() + s * dX.outerStride(), C, hw) =
+            Eigen::Map<const Matrix<S>>(dY.data() + s * dY.outerStride(), hw, C).transpose();
+    });
   }
 };
 

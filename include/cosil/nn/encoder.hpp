@@ -3,6 +3,7 @@
 // Block-Picking depth image. Vector observations use Mlp with a ReLU output (cosil/nn/mlp.hpp).
 #pragma once
 
+#include <span>
 #include <string>
 #include <vector>
 
@@ -70,8 +71,11 @@ class ConvEncoder {
   std::vector<Conv2d<S>>& convolutions() { return convs_; }
   Linear<S>* linear() { return has_linear_ ? &linear_ : nullptr; }
 
-  void forward(const ConstRef<S>& X, ConvEncoderWorkspace<S>& ws) const {
-    const Index n = X.cols();
+  /// `columns` (optional): encode X's columns columns[0], columns[1], … (read in place by the first convolution).
+  void forward(const ConstRef<S>& X, ConvEncoderWorkspace<S>& ws, std::span<const int> columns = {}) const {
+    const Index n = columns.empty() ? X.cols() : static_cast<Index>(columns.size());
+    if (!columns.empty() && order_.front().kind != ConvStage::conv)
+      throw Error("ConvEncoder: selected input columns need a convolution as the first stage");
     ws.conv.resize(convs_.size());
     ws.pool.resize(pools_.size());
     ws.stage_grad.resize(order_.size());
@@ -80,9 +84,8 @@ class ConvEncoder {
       const auto [kind, index] = order_[s];
       if (kind == ConvStage::conv) {
         const auto& layer = convs_[index];
-        if (s == 0) layer.forward(X, ws.conv[index]);
-        else layer.forward(stage_output(ws, s - 1), ws.conv[index]);
-        ReLU::forward<S>(ws.conv[index].output.leftCols(n));
+        if (s == 0) layer.forward(X, ws.conv[index], /*relu=*/true, columns);
+        else layer.forward(stage_output(ws, s - 1), ws.conv[index], /*relu=*/true);
       } else {
         const auto& layer = pools_[index];
         if (s == 0) layer.forward(X, ws.pool[index]);
@@ -102,9 +105,9 @@ class ConvEncoder {
     return has_linear_ ? ws.out.leftCols(ws.columns) : ws.flat.leftCols(ws.columns);
   }
 
-  /// dOut: (out × N). Accumulates parameter gradients (the encoder's input is batch data: no dX).
-  void backward(const ConstRef<S>& X, ConvEncoderWorkspace<S>& ws, const ConstRef<S>& dOut) {
-    (void)X;
+  /// dOut: (out × N). Accumulates parameter gradients (the encoder's input is batch data: no dX; the first
+  /// convolution reads the forward's input again, which must be unchanged).
+  void backward(ConvEncoderWorkspace<S>& ws, const ConstRef<S>& dOut) {
     const Index n = ws.columns;
     reserve_cols(ws.flat_grad, flat_shape_.size(), n);
     if (has_linear_) {
@@ -123,13 +126,12 @@ class ConvEncoder {
     for (std::size_t s = order_.size(); s-- > 0;) {
       const auto [kind, index] = order_[s];
       auto g = ws.stage_grad[s].leftCols(n);
-      if (kind == ConvStage::conv) {
-        ReLU::backward<S>(ws.conv[index].output.leftCols(n), g);
+      if (kind == ConvStage::conv) {  // the ReLU's gradient is applied inside the convolution's blocks
         if (s > 0) {
           MutRef<S> dx = ws.stage_grad[s - 1].leftCols(n);
-          convs_[index].backward(ws.conv[index], g, &dx);
+          convs_[index].backward_through_relu(ws.conv[index], g, &dx);
         } else {
-          convs_[index].backward(ws.conv[index], g, nullptr);
+          convs_[index].backward_through_relu(ws.conv[index], g, nullptr);
         }
       } else if (s > 0) {
         pools_[index].backward(ws.pool[index], g, ws.stage_grad[s - 1].leftCols(n));

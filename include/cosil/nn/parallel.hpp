@@ -9,6 +9,7 @@
 // timing).
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -126,5 +127,18 @@ inline int num_threads() { return thread_pool().threads(); }
 
 /// Splits [0, n) into `parts` contiguous ranges; range k is [split_begin(n, parts, k), split_begin(n, parts, k+1)).
 inline long split_begin(long n, int parts, int k) { return n * k / parts; }
+
+/// Element-wise passes over fewer values than this run on the calling thread (a fork costs a few µs).
+inline constexpr double parallel_min_elements = 262144;
+
+/// f(begin, end) over [0, n) in contiguous ranges, one per thread, when the pass touches at least
+/// parallel_min_elements values (`elements`); otherwise f(0, n) on the caller. The split depends only on n and the
+/// thread count, so results stay reproducible.
+template <class F>
+void parallel_ranges(long n, double elements, F&& f) {
+  const int parts = elements < parallel_min_elements || n < 2 ? 1 : static_cast<int>(std::min<long>(num_threads(), n));
+  auto task = [&](int p) { f(split_begin(n, parts, p), split_begin(n, parts, p + 1)); };
+  thread_pool().run(parts, task);
+}
 
 }  // namespace cosil::nn
