@@ -4,7 +4,8 @@ of two whole episodes and tiny networks with random weights: COSIL discrete with
 variation; COSIL continuous (squared distance, and the released code's form); recurrent SAC and SAC-D; recurrent
 and Markovian TD3; DAgger discrete and continuous; Markovian COSIL; BC+SAC, BC2SAC (its BC phase) and ADV-Off,
 discrete and continuous; the asymmetric critic (history and state) for COSIL, SAC-D and TD3; recurrent PPO and
-ADV-On (several epochs on one rollout), discrete and continuous.
+ADV-On (several epochs on one rollout), discrete and continuous; COSIL with the pixel networks (Block-Picking's CNNs,
+parameters and images from formulas, the results summarised per tensor).
 
 Run with Debian's python3-torch:   /usr/bin/python3 tools/make_update_fixtures.py    (not run by CI)
 
@@ -526,6 +527,218 @@ def ppo_case(name, discrete, seed, advisor=False):
     write(name, arrays)
 
 
+# ---- the pixel learner (Block-Picking's 84 x 84 x 3 CNNs), COSIL continuous --------------------------------------
+# The CNNs have ~85,000 parameters each and the images 21,168 values: neither is stored. Both sides compute them from
+# exact formulas (integer arithmetic, one correctly rounded division and square root: bit-identical in Python and
+# C++), and the results after the update are stored per tensor as its sum, the sum of magnitudes and 16 sampled
+# entries (tensors of <= 100 values whole). The C++ side: tests/learner/test_update_reference.cpp, "pixels".
+PIX = 84
+
+
+def name_hash(name):
+    return sum((i + 1) * ord(ch) for i, ch in enumerate(name)) % 997
+
+
+def formula_parameter(name, rows, cols):
+    """value[r, c] = ((31 r + 17 c + h) mod 41 - 20) / (20 sqrt(cols)) for a weight; a bias (cols = 1) ((31 r + h)
+    mod 41 - 10) / 2000, mostly positive, so that few ReLUs of the CNNs are dead on every image."""
+    h = name_hash(name)
+    if cols == 1:
+        return torch.tensor([[(((31 * r + h) % 41) - 10) / 2000.0] for r in range(rows)])
+    den = 20.0 * math.sqrt(cols)
+    return torch.tensor([[(((31 * r + 17 * c + h) % 41) - 20) / den for c in range(cols)] for r in range(rows)])
+
+
+def formula_image(n):
+    """Observation n (HWC, flattened as cosil stores it): channel 0 a height map (two blocks on a textured table, in
+    k/256 m), channel 1 the holding flag (n odd), channel 2 the last reward (n / 8): all exact in float32."""
+    img = np.zeros((PIX, PIX, 3))
+    for i in range(PIX):
+        for j in range(PIX):
+            block = (abs(i - 30 - 3 * n) < 7 and abs(j - 25) < 7) or (abs(i - 55) < 7 and abs(j - 60 + 2 * n) < 7)
+            img[i, j, 0] = (((7 * i + 13 * j + 29 * n) % 17) + (12 if block else 0)) / 256.0
+    img[:, :, 1] = n % 2
+    img[:, :, 2] = n / 8.0
+    return torch.tensor(img.reshape(-1))
+
+
+class Cnn(nn.Module):
+    """Conv(3->32, 8, 4) ReLU, Conv(32->64, 4, 2) ReLU, Conv(64->64, 3, 1) ReLU, flatten (CHW), Linear(3136 -> out) ReLU."""
+
+    def __init__(self, out):
+        super().__init__()
+        self.convs = nn.ModuleList([nn.Conv2d(3, 32, 8, 4), nn.Conv2d(32, 64, 4, 2), nn.Conv2d(64, 64, 3, 1)])
+        self.linear = nn.Linear(3136, out)
+
+    def forward(self, o):  # (L, 84*84*3) HWC rows -> (L, out)
+        x = o.reshape(-1, PIX, PIX, 3).permute(0, 3, 1, 2)
+        for c in self.convs:
+            x = torch.relu(c(x))
+        return torch.relu(self.linear(x.reshape(x.shape[0], -1)))
+
+    def named(self, prefix):
+        d = {}
+        for k, c in enumerate(self.convs):
+            d[f"{prefix}.conv{k}.weight"], d[f"{prefix}.conv{k}.bias"] = c.weight, c.bias
+        d[f"{prefix}.linear.weight"], d[f"{prefix}.linear.bias"] = self.linear.weight, self.linear.bias
+        return d
+
+
+class PixelHistory(nn.Module):
+    def __init__(self, A):
+        super().__init__()
+        self.act, self.obs, self.rnn = nn.Linear(A, EA), Cnn(EO), nn.LSTM(EA + EO, H)
+
+    def forward(self, pa, o):
+        x = torch.cat([torch.relu(self.act(pa)), self.obs(o)], -1)
+        return self.rnn(x.unsqueeze(1))[0].squeeze(1)
+
+    def named(self, prefix):
+        d = {f"{prefix}.action_embedder.0.weight": self.act.weight, f"{prefix}.action_embedder.0.bias": self.act.bias}
+        d.update(self.obs.named(f"{prefix}.observation_embedder"))
+        d.update({f"{prefix}.memory.weight_ih_l0": self.rnn.weight_ih_l0, f"{prefix}.memory.weight_hh_l0": self.rnn.weight_hh_l0,
+                  f"{prefix}.memory.bias_ih_l0": self.rnn.bias_ih_l0, f"{prefix}.memory.bias_hh_l0": self.rnn.bias_hh_l0})
+        return d
+
+
+class PixelActor(nn.Module):
+    def __init__(self, A):
+        super().__init__()
+        self.history, self.shortcut, self.mlp = PixelHistory(A), Cnn(EO), mlp(H + EO, 2 * A)
+
+    def forward(self, pa, o):
+        return run_mlp(self.mlp, torch.cat([self.history(pa, o), self.shortcut(o)], -1))
+
+    def named(self, prefix="actor"):
+        d = self.history.named(f"{prefix}.history")
+        d.update(self.shortcut.named(f"{prefix}.shortcut"))
+        d.update(mlp_named(self.mlp, f"{prefix}.mlp"))
+        return d
+
+
+class PixelCritic(nn.Module):
+    """The pixel critic's shortcut [CNN(o), ReLU(Linear(|A| -> EA))(a)] (section 3.2)."""
+
+    def __init__(self, A):
+        super().__init__()
+        self.history, self.cnn, self.action = PixelHistory(A), Cnn(EO), nn.Linear(A, EA)
+        self.q = nn.ModuleList([mlp(H + EO + EA, 1), mlp(H + EO + EA, 1)])
+
+    def forward(self, pa, o, rows, act, s=None):
+        x = torch.cat([self.history(pa, o)[rows], self.cnn(o[rows]), torch.relu(self.action(act))], -1)
+        return run_mlp(self.q[0], x), run_mlp(self.q[1], x)
+
+    def named(self, prefix):
+        d = self.history.named(f"{prefix}.history")
+        d.update(self.cnn.named(f"{prefix}.shortcut"))
+        d[f"{prefix}.shortcut.action.0.weight"], d[f"{prefix}.shortcut.action.0.bias"] = self.action.weight, self.action.bias
+        d.update(mlp_named(self.q[0], f"{prefix}.q1"))
+        d.update(mlp_named(self.q[1], f"{prefix}.q2"))
+        return d
+
+
+def formula_init(named):
+    with torch.no_grad():
+        for key, p in named.items():
+            rows, cols = p.shape[0], p[0].numel() if p.dim() > 1 else 1
+            p.copy_(formula_parameter(key, rows, cols).reshape(p.shape))
+
+
+def summarise(arrays, prefix, named):
+    """Per tensor: <= 100 values whole; else its sum, sum of magnitudes and 16 entries (rows x cols view, entry k at
+    ((7k + 3) mod rows, (13k + 5) mod cols))."""
+    for key, p in named.items():
+        m = p.detach().reshape(p.shape[0], -1)
+        if m.numel() <= 100:
+            arrays[f"{prefix}.{key}"] = m
+            continue
+        arrays[f"{prefix}_sum.{key}"] = [[m.sum().item()]]
+        arrays[f"{prefix}_abs.{key}"] = [[m.abs().sum().item()]]
+        rows, cols = m.shape
+        arrays[f"{prefix}_sample.{key}"] = [[m[(7 * k + 3) % rows, (13 * k + 5) % cols].item() for k in range(16)]]
+
+
+def pixel_case(name, seed):
+    """One COSIL update (continuous, squared distance on tanh(m)) of the pixel learner: the same steps as case()."""
+    g = torch.Generator().manual_seed(seed)
+    A = 2
+    actor, critic, target = PixelActor(A), PixelCritic(A), PixelCritic(A)
+    formula_init(actor.named())
+    formula_init(critic.named("critic"))
+    target.load_state_dict(critic.state_dict())
+    log_alpha = torch.tensor([0.2], requires_grad=True)
+    eps_data, arrays = [], {}
+    image = 0
+    for k, T in enumerate(LENGTHS):  # images numbered across the two episodes: 0..3, then 4..6
+        e = {"o": torch.stack([formula_image(image + t) for t in range(T + 1)]).float().double(),
+             "r": torch.randn(T, generator=g).float().double(),
+             "d": torch.tensor([0.0] * (T - 1) + [1.0 if T == 3 else 0.0]),
+             "a": (torch.rand(T, A, generator=g) * 2 - 1).float().double(),
+             "mu": (torch.rand(T + 1, A, generator=g) * 2 - 1).float().double(),
+             "eps": torch.randn(T + 1, A, generator=g).float().double()}
+        image += T + 1
+        e["pa"] = torch.cat([torch.zeros(1, A), e["a"]])
+        eps_data.append(e)
+        for key in ("r", "d", "a", "mu", "eps"):
+            arrays[f"episode{k}.{key}"] = e[key].reshape(e[key].shape[0], -1)
+    arrays["before.log_alpha"] = log_alpha.detach().clone().reshape(1, 1)
+    alpha = log_alpha.exp().item()
+    n0 = sum(LENGTHS)
+
+    def policy(e):
+        x = actor(e["pa"], e["o"])
+        mean, ls = x[:, :A], torch.clamp(x[:, A:], -20, 2)
+        act = torch.tanh(mean + torch.exp(ls) * e["eps"])
+        return {"act": act, "reg": ((e["mu"] - torch.tanh(mean)) ** 2).mean(-1)}
+
+    pis = [policy(e) for e in eps_data]
+    ys = []
+    with torch.no_grad():
+        for e, pi in zip(eps_data, pis):
+            T = e["r"].shape[0]
+            nxt = slice(1, T + 1)
+            q1, q2 = target(e["pa"], e["o"], nxt, pi["act"][nxt])
+            ys.append(e["r"] + GAMMA * (1 - e["d"]) * (torch.min(q1, q2).squeeze(-1) - alpha * pi["reg"][nxt]))
+    critic_opt = torch.optim.Adam(critic.parameters(), lr=LR)
+    loss_q = 0
+    for e, y in zip(eps_data, ys):
+        T = e["r"].shape[0]
+        q1, q2 = critic(e["pa"], e["o"], slice(0, T), e["a"])
+        loss_q = loss_q + (((q1.squeeze(-1) - y) ** 2) + ((q2.squeeze(-1) - y) ** 2)).sum()
+    loss_q = loss_q / n0
+    critic_opt.zero_grad()
+    loss_q.backward()
+    critic_opt.step()
+    critic.requires_grad_(False)
+    actor_opt = torch.optim.Adam(actor.parameters(), lr=LR)
+    loss_pi, stat = 0, 0
+    for e, pi in zip(eps_data, pis):
+        T = e["r"].shape[0]
+        now = slice(0, T)
+        q1, q2 = critic(e["pa"], e["o"], now, pi["act"][now])
+        loss_pi = loss_pi + (alpha * pi["reg"][now] - torch.min(q1, q2).squeeze(-1)).sum()
+        stat = stat + pi["reg"][now].detach().sum()
+    loss_pi, stat = loss_pi / n0, stat / n0
+    actor_opt.zero_grad()
+    loss_pi.backward()
+    actor_opt.step()
+    critic.requires_grad_(True)
+    with torch.no_grad():
+        for tp, p in zip(target.parameters(), critic.parameters()):
+            tp.mul_(1 - TAU).add_(p, alpha=TAU)
+    alpha_opt = torch.optim.Adam([log_alpha], lr=ALPHA_LR)
+    alpha_loss = (log_alpha.exp() * (D_BAR - stat)).sum()
+    alpha_opt.zero_grad()
+    alpha_loss.backward()
+    alpha_opt.step()
+    summarise(arrays, "after", {**actor.named(), **critic.named("critic"), **target.named("critic_target")})
+    arrays["after.log_alpha"] = log_alpha.detach().clone().reshape(1, 1)
+    arrays["critic_loss"] = [[loss_q.item()]]
+    arrays["actor_loss"] = [[loss_pi.item()]]
+    arrays["statistic"] = [[stat.item()]]
+    write(name, arrays)
+
+
 PPO_LAMBDA, PPO_EPOCHS, PPO_CLIP, PPO_VF, PPO_ENT, PPO_MAX_NORM = 0.8, 3, 0.2, 0.5, 0.05, 0.3  # not the defaults
 
 TD3_TARGET_NOISE, TD3_NOISE_CLIP = 0.2, 0.5
@@ -560,6 +773,7 @@ if __name__ == "__main__":
         "ppo_continuous": lambda: ppo_case("ppo_continuous", discrete=False, seed=23),
         "adv_on_discrete": lambda: ppo_case("adv_on_discrete", discrete=True, seed=24, advisor=True),
         "adv_on_continuous": lambda: ppo_case("adv_on_continuous", discrete=False, seed=25, advisor=True),
+        "cosil_pixels": lambda: pixel_case("cosil_pixels", seed=26),
     }
     unknown = [n for n in sys.argv[1:] if n not in cases]
     if unknown:

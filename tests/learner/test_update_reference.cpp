@@ -2,8 +2,14 @@
 // of every network after the update, for COSIL (cross-entropy, KL, total variation; squared distance, also in the
 // released code's form; Markovian), recurrent SAC and SAC-D, recurrent and Markovian TD3, DAgger, and BC+SAC,
 // BC2SAC (its BC phase) and ADV-Off (discrete and continuous), and the asymmetric critic (COSIL, SAC-D, TD3), whose
-// fixtures carry the true state's features ("episodeK.s"); recurrent PPO and ADV-On (several epochs on one rollout).
+// fixtures carry the true state's features ("episodeK.s"); recurrent PPO and ADV-On (several epochs on one rollout);
+// COSIL with the pixel networks (Block-Picking's CNNs, at the end of this file).
 #include <catch2/catch.hpp>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "cosil/learner/dagger.hpp"
 #include "cosil/learner/learner.hpp"
@@ -314,4 +320,104 @@ TEST_CASE("one update with an asymmetric critic (history and true state) matches
   check_update<Learner<Entropy, Discrete<3>, memory::Lstm<4>, float>>("update_sac_discrete_asymmetric");
   check_td3<Td3<Box<1>, memory::Lstm<4>, double>>("update_td3_asymmetric");
   check_td3<Td3<Box<1>, memory::Lstm<4>, float>>("update_td3_asymmetric");
+}
+
+// ---- the pixel learner: Block-Picking's CNNs (84 × 84 × 3), COSIL continuous, in double -----------------------------
+// Neither the ~340,000 CNN parameters nor the images are stored: both sides compute them from the generator's exact
+// formulas (tools/make_update_fixtures.py formula_parameter / formula_image: integer arithmetic, one correctly
+// rounded division and square root), and the fixture holds each tensor after the update whole (≤ 100 values) or as
+// its sum, its sum of magnitudes and 16 sampled entries.
+namespace {
+int name_hash(const std::string& name) {
+  long h = 0;
+  for (std::size_t i = 0; i < name.size(); ++i) h += static_cast<long>(i + 1) * static_cast<unsigned char>(name[i]);
+  return static_cast<int>(h % 997);
+}
+double formula_parameter(const std::string& name, long r, long c, long cols) {
+  const long h = name_hash(name);
+  if (cols == 1) return static_cast<double>((31 * r + h) % 41 - 10) / 2000.0;
+  return static_cast<double>((31 * r + 17 * c + h) % 41 - 20) / (20.0 * std::sqrt(static_cast<double>(cols)));
+}
+using Pixels = ObservationSpace<float, 84, 84, 3>;
+void formula_image(int n, Pixels::Observation& o) {
+  for (int i = 0; i < 84; ++i)
+    for (int j = 0; j < 84; ++j) {
+      const bool block = (std::abs(i - 30 - 3 * n) < 7 && std::abs(j - 25) < 7) || (std::abs(i - 55) < 7 && std::abs(j - 60 + 2 * n) < 7);
+      const std::size_t k = static_cast<std::size_t>((i * 84 + j) * 3);
+      o[k] = static_cast<float>(static_cast<double>((7 * i + 13 * j + 29 * n) % 17 + (block ? 12 : 0)) / 256.0);
+      o[k + 1] = static_cast<float>(n % 2);
+      o[k + 2] = static_cast<float>(n / 8.0);
+    }
+}
+/// Every tensor of `list` set from the formula, under the name `rename_from` → `rename_to` (the target critic
+/// starts as a copy of the critic, whose names the formula reads).
+void formula_init(const nn::ParameterList<double>& list, const std::string& rename_from = "", const std::string& rename_to = "") {
+  for (const auto& ref : list) {
+    std::string name = ref.name;
+    if (!rename_from.empty() && name.rfind(rename_from, 0) == 0) name = rename_to + name.substr(rename_from.size());
+    auto& v = ref.parameter->value;
+    for (long r = 0; r < v.rows(); ++r)
+      for (long c = 0; c < v.cols(); ++c) v(r, c) = formula_parameter(name, r, c, v.cols());
+  }
+}
+void compare_summaries(const nn::ParameterList<double>& list, const test::Fixture& fx, double tol) {
+  for (const auto& ref : list) {
+    INFO("parameter " << ref.name);
+    const auto& v = ref.parameter->value;
+    if (v.size() <= 100) {
+      CHECK(test::max_error(v, fx["after." + ref.name]) <= tol);
+      continue;
+    }
+    const double scale = std::max(1.0, fx["after_abs." + ref.name](0, 0));
+    CHECK(std::abs(v.sum() - fx["after_sum." + ref.name](0, 0)) <= tol * scale);
+    CHECK(std::abs(v.cwiseAbs().sum() - fx["after_abs." + ref.name](0, 0)) <= tol * scale);
+    const auto& sample = fx["after_sample." + ref.name];
+    for (long k = 0; k < 16; ++k)
+      CHECK(v((7 * k + 3) % v.rows(), (13 * k + 5) % v.cols()) == Approx(sample(0, k)).epsilon(tol).margin(tol));
+  }
+}
+}  // namespace
+
+TEST_CASE("one COSIL update of the pixel networks (Block-Picking's CNNs) matches PyTorch", "[learner][fixture][pixels]") {
+  using Agent = Learner<SquaredDistance, Box<2>, memory::Lstm<4>, double>;
+  const test::Fixture fx("update_cosil_pixels");
+  Agent agent = Agent::for_observations<Pixels>(tiny_config(true), 0);
+  formula_init(agent.actor_parameters());
+  formula_init(agent.critic_parameters());
+  formula_init(agent.target_parameters(), "critic_target", "critic");
+  agent.set_alpha(std::exp(fx["before.log_alpha"](0, 0)));
+  // the two episodes, images numbered 0..3 and 4..6 as the generator numbers them
+  EpisodeReplay<Pixels, Box<2>> replay(10);
+  std::vector<Eigen::MatrixXd> draws;
+  auto o = std::make_unique<Pixels::Observation>();
+  int image = 0;
+  for (int e = 0; e < 2; ++e) {
+    const std::string p = "episode" + std::to_string(e) + ".";
+    const auto r = fx[p + "r"], d = fx[p + "d"], a = fx[p + "a"], mu = fx[p + "mu"];
+    const auto action = [](const Eigen::MatrixXd& m, int t) { return Box<2>::Action{static_cast<float>(m(t, 0)), static_cast<float>(m(t, 1))}; };
+    EpisodeReplay<Pixels, Box<2>>::EpisodeT ep;
+    formula_image(image++, *o);
+    ep.begin(*o, action(mu, 0));
+    for (int t = 0; t < r.rows(); ++t) {
+      formula_image(image++, *o);
+      ep.record(action(a, t), r(t, 0), d(t, 0) > 0.5, *o, action(mu, t + 1));
+    }
+    replay.add(ep);
+    draws.push_back(fx[p + "eps"]);
+  }
+  EpisodeBatch<double> batch;
+  replay.pack_episodes({0, 1}, batch);
+  nn::Matrix<double> noise = nn::Matrix<double>::Zero(2, batch.observation_slots);
+  for (int rank = 0; rank < 2; ++rank)
+    for (int k = 0; k < batch.layout.sorted_length(rank); ++k)
+      noise.col(batch.layout.column(k, rank)) = draws[static_cast<std::size_t>(batch.layout.original(rank))].row(k).transpose();
+  const Statistics stats = agent.update(batch, &noise);
+  const double tol = 1e-10;
+  CHECK(stats["critic_loss"] == Approx(fx["critic_loss"](0, 0)).epsilon(tol));
+  CHECK(stats["actor_loss"] == Approx(fx["actor_loss"](0, 0)).epsilon(tol));
+  CHECK(stats["divergence"] == Approx(fx["statistic"](0, 0)).epsilon(tol));
+  CHECK(std::log(agent.alpha()) == Approx(fx["after.log_alpha"](0, 0)).epsilon(tol));
+  compare_summaries(agent.actor_parameters(), fx, tol);
+  compare_summaries(agent.critic_parameters(), fx, tol);
+  compare_summaries(agent.target_parameters(), fx, tol);
 }
