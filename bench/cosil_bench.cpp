@@ -2,6 +2,7 @@
 //   cosil-bench sequence [--memory lstm|gru] [--lengths full|mix] [--threads N] ...
 //   cosil-bench env --domain NAME [--steps N]
 //   cosil-bench rollout --domain car-flag|minigrid-memory --envs N [--episodes B] [--rollouts R]
+//   cosil-bench train --domain NAME --method M --env-steps N [--updates-per-step R] [--threads T]
 // See docs/performance.md for the figures and the commands that produced them.
 #include <cstdio>
 #include <cstring>
@@ -16,6 +17,7 @@ int peak_main(int argc, char** argv);
 int update_main(int argc, char** argv);
 int env_main(int argc, char** argv);
 int rollout_main(int argc, char** argv);
+int train_main(int argc, char** argv);
 }
 
 int main(int argc, char** argv) {
@@ -26,7 +28,8 @@ int main(int argc, char** argv) {
       "  update     one full COSIL / recurrent-SAC update (vs torch_cosil_update.py)\n"
       "  peak       the machine's measured float FMA throughput\n"
       "  env        environment steps per second with the state expert acting\n"
-      "  rollout    on-policy collection steps per second with N environments stepped together (PPO)\n";
+      "  rollout    on-policy collection steps per second with N environments stepped together (PPO)\n"
+      "  train      a short run of `cosil train`: env steps/s, updates/s and where the time went\n";
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
     std::printf("%s", usage);
     return argc < 2 ? 2 : 0;
@@ -38,6 +41,7 @@ int main(int argc, char** argv) {
     if (command == "update") return cosil::bench::update_main(argc, argv);
     if (command == "env") return cosil::bench::env_main(argc, argv);
     if (command == "rollout") return cosil::bench::rollout_main(argc, argv);
+    if (command == "train") return cosil::bench::train_main(argc, argv);
     std::fprintf(stderr, "cosil-bench: unknown command '%s'\n%s", argv[1], usage);
     return 2;
   } catch (const std::exception& e) {

@@ -83,6 +83,11 @@ if(TARGET cosil_cli)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_program.sh $<TARGET_FILE:cosil_cli>)
   set_tests_properties(program:every_method_trains_and_evaluates PROPERTIES LABELS fast)
 endif()
+# cosil-bench train (the whole training job as one measurement, issue #15) runs the program of the same build.
+if(TARGET cosil_cli AND TARGET cosil-bench)
+  add_test(NAME bench:train COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_bench_train.sh $<TARGET_FILE:cosil-bench>)
+  set_tests_properties(bench:train PROPERTIES LABELS fast)
+endif()
 # kill -9 at random moments (and during checkpoint writes), then --resume: the same files as a run never killed.
 # Three trials in the default run; twenty with the label slow (ctest -L slow), as docs/reliability.md reports.
 if(TARGET cosil_cli)

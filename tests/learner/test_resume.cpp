@@ -3,9 +3,10 @@
 // checkpoint ends with the files of the run never interrupted: policy.cosil byte for byte, progress.csv and
 // summary.json identical except their wall-clock fields. For every method (PPO and ADV-On too), at 1 and 2 threads. And the checkpoint
 // file's refusals: another method or configuration, another thread count, a torn or corrupted file (the previous
-// checkpoint is then used).
+// checkpoint is then used). And the loop's wall time by part (TrainResult::time, summary.json).
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <filesystem>
 #include <sstream>
 #include <string>
@@ -337,4 +338,57 @@ TEST_CASE("the checkpoint file refuses malformed sections", "[train][resume][che
   // a policy file is not a checkpoint, and says what it is
   const std::vector<unsigned char> par = {'C', 'O', 'S', 'I', 'L', 'P', 'A', 'R', 1, 0, 0, 0};
   CHECK_THROWS_WITH(CheckpointReader(par, "p"), Catch::Contains("a parameter file"));
+}
+
+namespace {
+void busy_wait(double seconds) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < until) {
+  }
+}
+/// An agent whose update, and an environment whose step, take a known extra time: the loop's breakdown must put it
+/// in their parts.
+template <class A>
+struct SlowUpdate : A {
+  using A::A;
+  Statistics update(const EpisodeBatch<typename A::Scalar>& b) {
+    busy_wait(0.002);
+    return A::update(b);
+  }
+};
+struct SlowStepEnv : test::HiddenGoalEnv {
+  Step<ObservationSpace::Observation> step(const ActionSpace::Action& a) {
+    busy_wait(0.0002);
+    return test::HiddenGoalEnv::step(a);
+  }
+};
+}  // namespace
+
+TEST_CASE("the loop's wall time by part: what each part times lands in it, and the parts divide the process's time", "[train]") {
+  const LearnerConfig cfg = resume_config();
+  SlowUpdate<Learner<SquaredDistance, Box<1>, memory::Lstm<8>>> agent(shape_for<SlowStepEnv>(cfg), cfg, 7);
+  SlowStepEnv env, eval_env;
+  const auto dir = fresh_dir("time_by_part");
+  TrainConfig t = resume_train(dir);
+  Trainer trainer(agent, env, eval_env, &goal_expert, t, "\"case\": \"time\"");
+  const TrainResult r = trainer.run();
+  REQUIRE(r.stopped.empty());
+  const TimeBreakdown& p = r.time;
+  for (const double part : {p.acting, p.environment, p.expert, p.replay, p.update, p.evaluation, p.saving}) CHECK(part >= 0);
+  CHECK(p.update >= 0.002 * static_cast<double>(r.updates));
+  CHECK(p.environment >= 0.0002 * static_cast<double>(r.env_steps));  // the evaluation's steps are in `evaluation`
+  CHECK(p.evaluation >= 0.0002 * static_cast<double>(r.evaluations.size()));
+  CHECK(p.acting > 0);
+  CHECK(p.saving > 0);  // progress.csv and the checkpoints
+  CHECK(p.sum() <= p.process);
+  CHECK(p.process <= r.wall_seconds + 1e-9);
+  CHECK(r.collection_seconds >= p.environment);
+  // summary.json holds them on one line (the resume comparisons drop it with the other clock lines)
+  const std::string summary = text_of(dir / "summary.json");
+  const auto line_start = summary.find("\"wall_seconds_by_part\": {\"acting\": ");
+  REQUIRE(line_start != std::string::npos);
+  const std::string line = summary.substr(line_start, summary.find('\n', line_start) - line_start);
+  for (const char* key : {"environment", "expert", "replay", "update", "evaluation", "saving", "other"})
+    CHECK(line.find(std::string("\"") + key + "\": ") != std::string::npos);
+  fs::remove_all(dir);
 }

@@ -15,7 +15,8 @@
 //                 eval_length, then the agent's statistic_names (means over the updates since the previous
 //                 evaluation)
 //   summary.json  configuration, seed, final and best evaluation, wall time (and the part spent collecting episodes),
-//                 updates/s, version, flags
+//                 where this process's time went (wall_seconds_by_part: acting, environment, expert, replay, update,
+//                 evaluation, saving, other; TrainResult::time), updates/s, version, flags
 //   policy.cosil  the actor's parameters (deployable)
 //   checkpoint.cosil  everything the rest of the run depends on, every checkpoint_every iterations and at the end:
 //                 the agent's sections (networks, targets, optimiser moments, α, counters, random streams) and
@@ -77,12 +78,27 @@ struct Evaluation {
   std::vector<double> statistics;  ///< the agent's statistic_names, means since the previous evaluation
 };
 
+/// Where a run's wall time went, in seconds (this process's share: a resumed run's parts are its own, timings are
+/// not restored). `cosil-bench train` reports them; summary.json holds them as "wall_seconds_by_part".
+struct TimeBreakdown {
+  double acting = 0;       ///< the training policy's forward passes while collecting (the warm-up's random draws)
+  double environment = 0;  ///< reset and step of the training environments
+  double expert = 0;       ///< the state expert's labels, queried at every observation
+  double replay = 0;       ///< recording the episodes, storing them, sampling or packing the batches
+  double update = 0;       ///< the agent's updates
+  double evaluation = 0;   ///< the evaluation episodes
+  double saving = 0;       ///< progress.csv, policy.cosil and checkpoint.cosil
+  double process = 0;      ///< this process's wall time in the loop, which the parts above divide
+  double sum() const { return acting + environment + expert + replay + update + evaluation + saving; }
+};
+
 struct TrainResult {
   std::vector<Evaluation> evaluations;
   Evaluation final_eval, best_eval;
   long env_steps = 0, episodes = 0, updates = 0;
   double wall_seconds = 0;
   double collection_seconds = 0;  ///< of wall_seconds, this process's time collecting training episodes (acting, env steps)
+  TimeBreakdown time;             ///< of wall_seconds, this process's time by part
   bool interrupted = false;
   std::string stopped;  ///< why the guard stopped the run (empty: it was not stopped)
 };
@@ -169,7 +185,8 @@ class Trainer {
     stop.store(false);
     auto previous = std::signal(SIGINT, detail::cosil_on_sigint);
     auto previous_term = std::signal(SIGTERM, detail::cosil_on_sigint);
-    start_ = now() - elapsed_;
+    process_start_ = now();
+    start_ = process_start_ - elapsed_;
     terminal_ = config_.progress_line && ::isatty(STDERR_FILENO);
 
     // The schedule (docs/algorithms.md §3.6) as resumable steps: every point at which the loop can stop —
@@ -320,7 +337,7 @@ class Trainer {
   bool collect_rollout() {
     if constexpr (requires(std::vector<typename AgentT::ActingState*> st, std::vector<const observation_t<E>*> o,
                            std::vector<Rng*> r, std::vector<action_t<E>> a) { learner_.act_batch(st, o, r, a); }) {
-      const CollectionTimer timer{collect_seconds_};
+      const Stopwatch timer{collect_seconds_};
       const int N = config_.envs, B = config_.batch_episodes;
       const Rng rng_before = rng_;
       const std::vector<Rng> slots_before = slot_rngs_;
@@ -336,9 +353,10 @@ class Trainer {
       int started = 0, finished = 0;
       const auto begin = [&](int i) {
         Slot& sl = slots[static_cast<std::size_t>(i)];
-        sl.obs = slot_env(i).reset(slot_rng(i));
+        sl.obs = timed(time_.environment, [&] { return slot_env(i).reset(slot_rng(i)); });
         if (!environment_sound(sl.obs, 0.0, 0)) return false;
-        sl.episode.begin(sl.obs, labels_(slot_env(i)));
+        const auto expert = timed(time_.expert, [&] { return labels_(slot_env(i)); });
+        timed(time_.replay, [&] { sl.episode.begin(sl.obs, expert); });
         sl.state = learner_.initial_state();
         sl.steps = 0;
         sl.active = true;
@@ -373,19 +391,23 @@ class Trainer {
           observations.push_back(&sl.obs);
           rngs.push_back(&slot_rng(i));
         }
-        learner_.act_batch(states, observations, rngs, actions);
+        timed(time_.acting, [&] { learner_.act_batch(states, observations, rngs, actions); });
         for (std::size_t k = 0; k < active.size(); ++k) {
           const int i = active[k];
           Slot& sl = slots[static_cast<std::size_t>(i)];
-          const auto st = slot_env(i).step(actions[k]);
+          const auto st = timed(time_.environment, [&] { return slot_env(i).step(actions[k]); });
           ++sl.steps;
           if (!environment_sound(st.observation, st.reward, sl.steps)) return false;
-          sl.episode.record(actions[k], st.reward, st.terminated, st.observation, labels_(slot_env(i)));
-          if constexpr (records_behaviour) sl.episode.record_behaviour(sl.state.sample);
+          const auto expert = timed(time_.expert, [&] { return labels_(slot_env(i)); });
+          {
+            const Stopwatch watch{time_.replay};
+            sl.episode.record(actions[k], st.reward, st.terminated, st.observation, expert);
+            if constexpr (records_behaviour) sl.episode.record_behaviour(sl.state.sample);
+          }
           sl.obs = st.observation;
           if (st.done() || sl.steps >= limit_) {
             sl.episode.success = st.success;
-            replay_.add(sl.episode);
+            timed(time_.replay, [&] { replay_.add(sl.episode); });
             env_steps_ += sl.steps;
             ++episodes_;
             ++finished;
@@ -412,32 +434,48 @@ class Trainer {
   /// One episode (uniform-random or the agent's training policy), stored whole; returns its length, or 0 when it
   /// was dropped: interrupted (its random draws are given back, so that a resumed run collects it again exactly)
   /// or stopped by a non-finite observation or reward.
-  /// Adds the wall time of its scope to collect_seconds_ (TrainResult::collection_seconds).
-  struct CollectionTimer {
+  /// Adds the wall time of its scope to `total` (collect_seconds_, a part of time_).
+  struct Stopwatch {
     double& total;
     double start = now();
-    ~CollectionTimer() { total += now() - start; }
+    ~Stopwatch() { total += now() - start; }
   };
+  /// f() with its wall time added to `total`; returns what f returns.
+  template <class F>
+  static decltype(auto) timed(double& total, F&& f) {
+    const Stopwatch watch{total};
+    return f();
+  }
 
   int collect(bool random) {
-    const CollectionTimer timer{collect_seconds_};
+    const Stopwatch timer{collect_seconds_};
     const Rng before = rng_;
-    auto obs = env_.reset(rng_);
+    auto obs = timed(time_.environment, [&] { return env_.reset(rng_); });
     if (!environment_sound(obs, 0.0, 0)) return 0;
-    episode_.begin(obs, labels_(env_));
-    record_state();
+    {
+      const auto expert = timed(time_.expert, [&] { return labels_(env_); });
+      const Stopwatch watch{time_.replay};
+      episode_.begin(obs, expert);
+      record_state();
+    }
     auto state = learner_.initial_state();
     const auto policy = rollout::training_policy(learner_);
     int steps = 0;
     Step<observation_t<E>> st{};
     do {
-      const auto a = random ? rollout::UniformRandom{}(learner_, state, obs, rng_) : policy(learner_, state, obs, rng_);
-      st = env_.step(a);
+      const auto a = timed(time_.acting, [&] {
+        return random ? rollout::UniformRandom{}(learner_, state, obs, rng_) : policy(learner_, state, obs, rng_);
+      });
+      timed(time_.environment, [&] { st = env_.step(a); });
       ++steps;
       if (!environment_sound(st.observation, st.reward, steps)) return 0;
-      episode_.record(a, st.reward, st.terminated, st.observation, labels_(env_));
-      if constexpr (records_behaviour) episode_.record_behaviour(state.sample);
-      record_state();
+      const auto expert = timed(time_.expert, [&] { return labels_(env_); });
+      {
+        const Stopwatch watch{time_.replay};
+        episode_.record(a, st.reward, st.terminated, st.observation, expert);
+        if constexpr (records_behaviour) episode_.record_behaviour(state.sample);
+        record_state();
+      }
       obs = st.observation;
     } while (!st.done() && steps < limit_ && !detail::interrupt_flag().load());
     if (detail::interrupt_flag().load() && !st.done() && steps < limit_) {
@@ -445,7 +483,7 @@ class Trainer {
       return 0;
     }
     episode_.success = st.success;
-    replay_.add(episode_);
+    timed(time_.replay, [&] { replay_.add(episode_); });
     env_steps_ += steps;
     ++episodes_;
     return steps;
@@ -456,16 +494,18 @@ class Trainer {
   void run_updates() {
     constexpr std::size_t K = AgentT::statistic_names.size();
     while (pending_updates_ > 0 && !detail::interrupt_flag().load()) {
-      if constexpr (on_policy) {
-        all_episodes_.resize(replay_.episodes());
-        std::iota(all_episodes_.begin(), all_episodes_.end(), std::size_t{0});
-        replay_.pack_episodes(all_episodes_, batch_);
-      } else if constexpr (AgentT::sampling == Sampling::transitions) {
-        replay_.sample_transitions(config_.batch_episodes, rng_, batch_);
-      } else {
-        replay_.sample(config_.batch_episodes, rng_, batch_);
-      }
-      const Statistics s = learner_.update(batch_);
+      timed(time_.replay, [&] {
+        if constexpr (on_policy) {
+          all_episodes_.resize(replay_.episodes());
+          std::iota(all_episodes_.begin(), all_episodes_.end(), std::size_t{0});
+          replay_.pack_episodes(all_episodes_, batch_);
+        } else if constexpr (AgentT::sampling == Sampling::transitions) {
+          replay_.sample_transitions(config_.batch_episodes, rng_, batch_);
+        } else {
+          replay_.sample(config_.batch_episodes, rng_, batch_);
+        }
+      });
+      const Statistics s = timed(time_.update, [&] { return learner_.update(batch_); });
       require(s.size() == static_cast<int>(K), "statistics of an update", s.size(), "differ from the method's statistic_names");
       ++updates_;
       --pending_updates_;
@@ -518,7 +558,7 @@ class Trainer {
 
   void evaluate_now() {
     last_eval_iteration_ = env_steps_ / limit_;
-    Evaluation ev = evaluate(learner_, eval_env_, config_.eval_episodes, eval_rng_);
+    Evaluation ev = timed(time_.evaluation, [&] { return evaluate(learner_, eval_env_, config_.eval_episodes, eval_rng_); });
     ev.env_steps = env_steps_;
     ev.episodes = episodes_;
     ev.updates = updates_;
@@ -534,7 +574,7 @@ class Trainer {
     if (result_.evaluations.size() == 1 || ev.success_rate > result_.best_eval.success_rate ||
         (ev.success_rate == result_.best_eval.success_rate && ev.mean_return > result_.best_eval.mean_return))
       result_.best_eval = ev;
-    write_progress();
+    timed(time_.saving, [&] { write_progress(); });
     if (terminal_) progress_line();
   }
 
@@ -577,6 +617,7 @@ class Trainer {
       << ",\n  \"env_steps\": " << result_.env_steps << ",\n  \"episodes\": " << result_.episodes << ",\n  \"updates\": " << result_.updates
       << ",\n  \"wall_seconds\": " << detail::format_double(wall)
       << ",\n  \"collection_wall_seconds\": " << detail::format_double(result_.collection_seconds)
+      << ",\n  \"wall_seconds_by_part\": " << time_json(result_.time)
       << ",\n  \"updates_per_second\": " << detail::format_double(wall > 0 ? result_.updates / wall : 0.0)
       << ",\n  \"env_steps_per_second\": " << detail::format_double(wall > 0 ? result_.env_steps / wall : 0.0)
       << ",\n  \"replay_bytes_per_transition\": " << detail::format_double(replay_.bytes_per_transition())
@@ -593,12 +634,27 @@ class Trainer {
     result_.updates = updates_;
     result_.wall_seconds = wall_seconds;
     result_.collection_seconds = collect_seconds_;
+    result_.time = time_;
+    // this process's share, at the same instant as the wall time (0 before run() started: a restore)
+    result_.time.process = process_start_ > 0 ? wall_seconds - (process_start_ - start_) : 0.0;
+  }
+
+  /// One line (the resume tests and scripts drop lines with wall-clock fields by name): each part, and "other" =
+  /// this process's wall time that none of them covers (the loop itself, progress lines, the summary).
+  static std::string time_json(const TimeBreakdown& t) {
+    std::ostringstream j;
+    j << "{\"acting\": " << detail::format_double(t.acting) << ", \"environment\": " << detail::format_double(t.environment)
+      << ", \"expert\": " << detail::format_double(t.expert) << ", \"replay\": " << detail::format_double(t.replay)
+      << ", \"update\": " << detail::format_double(t.update) << ", \"evaluation\": " << detail::format_double(t.evaluation)
+      << ", \"saving\": " << detail::format_double(t.saving) << ", \"other\": " << detail::format_double(t.process - t.sum()) << "}";
+    return j.str();
   }
 
   /// policy.cosil, then checkpoint.cosil: the agent's sections (Agent::write_checkpoint) and the loop's, written
   /// atomically with the one before kept as checkpoint.prev.cosil (docs/reliability.md §1).
   void checkpoint() {
     if (config_.out.empty()) return;
+    const Stopwatch watch{time_.saving};
     learner_.save_policy(config_.out / "policy.cosil");
     elapsed_ = now() - start_;
     CheckpointWriter w;
@@ -783,6 +839,7 @@ class Trainer {
   EpisodeBatch<typename AgentT::Scalar> batch_;
   std::vector<std::size_t> all_episodes_;  // the on-policy rollout's indices
   double collect_seconds_ = 0;             // this process's (not restored on resume: a timing, not a result)
+  TimeBreakdown time_;                     // likewise, by part
   std::deque<E> slot_envs_;                // envs > 1: the environments of slots 1 … N−1 (a deque: E need not move)
   std::vector<Rng> slot_rngs_;             // and their random streams
   TrainResult result_;
@@ -798,6 +855,7 @@ class Trainer {
   bool record_states_ = false;
   int limit_ = 1;
   double start_ = 0;
+  double process_start_ = 0;  // when this process's run() began
   std::array<double, AgentT::statistic_names.size()> sums_{};
   long sum_count_ = 0;
   bool terminal_ = false;
