@@ -8,7 +8,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -19,6 +21,7 @@
 
 
 namespace cosil::bench {
+#ifdef COSIL_PROGRAM
 namespace {
 /// The value of the top-level `"key": VALUE` of summary.json, verbatim (the program writes each top-level key on a
 /// line of its own, indented by two spaces; the nested configurations' keys are on other lines).
@@ -41,6 +44,7 @@ double child_cpu_seconds() {
   return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 }  // namespace
+#endif
 
 int train_main(int argc, char** argv) {
 #ifndef COSIL_PROGRAM
