@@ -182,27 +182,35 @@ def randomise(g, modules):
                 p.copy_(torch.randn(p.shape, generator=g) * 0.5)
 
 
-def case(name, discrete, cosil, seed, reg=None, markov=False, hybrid=None, reference=False, asym=False):
+def case(name, discrete, cosil, seed, reg=None, markov=False, hybrid=None, reference=False, asym=False, pixels=False):
     """The soft actor-critic family: reg = 'ce' | 'kl' | 'tv' (discrete COSIL), 'sq' (continuous COSIL) or
     'entropy' (SAC / SAC-D). hybrid = 'bc+sac' | 'bc2sac' (its BC phase) | 'adv' keeps SAC's entropy and adds the
     imitation loss d_t (cross-entropy / squared distance on tanh(m)) to the actor loss, sections 2.9-2.11:
     per step (1 - w_t) l_RL + w_t d_t (+ d_aux for ADV-Off, w_t = exp(-alpha_adv d_aux) detached). reference=True is
-    continuous COSIL in the released code's form (section 2.3): D on the pre-tanh mean, +alpha D in the target."""
+    continuous COSIL in the released code's form (section 2.3): D on the pre-tanh mean, +alpha D in the target.
+    pixels=True: the pixel networks (Block-Picking's CNNs, |A| = 2), parameters and images from formulas, the
+    results summarised per tensor (see formula_parameter below)."""
     if hybrid:
         cosil, reg = False, "entropy"
     reg = reg or (("ce" if discrete else "sq") if cosil else "entropy")
     g = torch.Generator().manual_seed(seed)
-    A = 3 if discrete else 1
-    actor, critic = Actor(A, discrete, markov), Critic(A, discrete, markov, asym)
-    aux = mlp(actor.history.width() + EO, A if discrete else 2 * A) if hybrid == "adv" else None
-    randomise(g, [actor, critic] + ([aux] if aux is not None else []))
-    target = Critic(A, discrete, markov, asym)
+    A = 2 if pixels else 3 if discrete else 1
+    if pixels:
+        actor, critic, target = PixelActor(A), PixelCritic(A), PixelCritic(A)
+        formula_init(actor.named())
+        formula_init(critic.named("critic"))
+        aux = None
+    else:
+        actor, critic = Actor(A, discrete, markov), Critic(A, discrete, markov, asym)
+        aux = mlp(actor.history.width() + EO, A if discrete else 2 * A) if hybrid == "adv" else None
+        randomise(g, [actor, critic] + ([aux] if aux is not None else []))
+        target = Critic(A, discrete, markov, asym)
     target.load_state_dict(critic.state_dict())
     log_alpha = torch.tensor([0.2], requires_grad=True)
-    eps_data, arrays = make_episodes(g, A, discrete, asym)
+    eps_data, arrays = pixel_episodes(g, A) if pixels else make_episodes(g, A, discrete, asym)
     aux_named = mlp_named(aux, "actor_auxiliary") if aux is not None else {}
     before = {**actor.named(), **critic.named("critic"), **aux_named}
-    for key, p in before.items():
+    for key, p in before.items() if not pixels else ():
         arrays["before." + key] = p.detach().clone().reshape(p.shape[0], -1)
     arrays["before.log_alpha"] = log_alpha.detach().clone().reshape(1, 1)
     alpha = log_alpha.exp().item()
@@ -314,8 +322,11 @@ def case(name, discrete, cosil, seed, reg=None, markov=False, hybrid=None, refer
         alpha_loss.backward()
         alpha_opt.step()
     after = {**actor.named(), **critic.named("critic"), **target.named("critic_target"), **aux_named}
-    for key, p in after.items():
-        arrays["after." + key] = p.detach().clone().reshape(p.shape[0], -1)
+    if pixels:
+        summarise(arrays, "after", after)
+    else:
+        for key, p in after.items():
+            arrays["after." + key] = p.detach().clone().reshape(p.shape[0], -1)
     arrays["after.log_alpha"] = log_alpha.detach().clone().reshape(1, 1)
     arrays["critic_loss"] = [[loss_q.item()]]
     arrays["actor_loss"] = [[loss_pi.item()]]
@@ -624,7 +635,7 @@ class PixelCritic(nn.Module):
         self.history, self.cnn, self.action = PixelHistory(A), Cnn(EO), nn.Linear(A, EA)
         self.q = nn.ModuleList([mlp(H + EO + EA, 1), mlp(H + EO + EA, 1)])
 
-    def forward(self, pa, o, rows, act, s=None):
+    def forward(self, pa, o, rows, act, s=None):  # s: the asymmetric critic's state features (not used here)
         x = torch.cat([self.history(pa, o)[rows], self.cnn(o[rows]), torch.relu(self.action(act))], -1)
         return run_mlp(self.q[0], x), run_mlp(self.q[1], x)
 
@@ -658,18 +669,11 @@ def summarise(arrays, prefix, named):
         arrays[f"{prefix}_sample.{key}"] = [[m[(7 * k + 3) % rows, (13 * k + 5) % cols].item() for k in range(16)]]
 
 
-def pixel_case(name, seed):
-    """One COSIL update (continuous, squared distance on tanh(m)) of the pixel learner: the same steps as case()."""
-    g = torch.Generator().manual_seed(seed)
-    A = 2
-    actor, critic, target = PixelActor(A), PixelCritic(A), PixelCritic(A)
-    formula_init(actor.named())
-    formula_init(critic.named("critic"))
-    target.load_state_dict(critic.state_dict())
-    log_alpha = torch.tensor([0.2], requires_grad=True)
-    eps_data, arrays = [], {}
-    image = 0
-    for k, T in enumerate(LENGTHS):  # images numbered across the two episodes: 0..3, then 4..6
+def pixel_episodes(g, A):
+    """The two episodes of the pixel case: images from formula_image (numbered 0..3, then 4..6; not stored), the
+    rest drawn from g and stored as in make_episodes."""
+    eps_data, arrays, image = [], {}, 0
+    for k, T in enumerate(LENGTHS):
         e = {"o": torch.stack([formula_image(image + t) for t in range(T + 1)]).float().double(),
              "r": torch.randn(T, generator=g).float().double(),
              "d": torch.tensor([0.0] * (T - 1) + [1.0 if T == 3 else 0.0]),
@@ -681,62 +685,7 @@ def pixel_case(name, seed):
         eps_data.append(e)
         for key in ("r", "d", "a", "mu", "eps"):
             arrays[f"episode{k}.{key}"] = e[key].reshape(e[key].shape[0], -1)
-    arrays["before.log_alpha"] = log_alpha.detach().clone().reshape(1, 1)
-    alpha = log_alpha.exp().item()
-    n0 = sum(LENGTHS)
-
-    def policy(e):
-        x = actor(e["pa"], e["o"])
-        mean, ls = x[:, :A], torch.clamp(x[:, A:], -20, 2)
-        act = torch.tanh(mean + torch.exp(ls) * e["eps"])
-        return {"act": act, "reg": ((e["mu"] - torch.tanh(mean)) ** 2).mean(-1)}
-
-    pis = [policy(e) for e in eps_data]
-    ys = []
-    with torch.no_grad():
-        for e, pi in zip(eps_data, pis):
-            T = e["r"].shape[0]
-            nxt = slice(1, T + 1)
-            q1, q2 = target(e["pa"], e["o"], nxt, pi["act"][nxt])
-            ys.append(e["r"] + GAMMA * (1 - e["d"]) * (torch.min(q1, q2).squeeze(-1) - alpha * pi["reg"][nxt]))
-    critic_opt = torch.optim.Adam(critic.parameters(), lr=LR)
-    loss_q = 0
-    for e, y in zip(eps_data, ys):
-        T = e["r"].shape[0]
-        q1, q2 = critic(e["pa"], e["o"], slice(0, T), e["a"])
-        loss_q = loss_q + (((q1.squeeze(-1) - y) ** 2) + ((q2.squeeze(-1) - y) ** 2)).sum()
-    loss_q = loss_q / n0
-    critic_opt.zero_grad()
-    loss_q.backward()
-    critic_opt.step()
-    critic.requires_grad_(False)
-    actor_opt = torch.optim.Adam(actor.parameters(), lr=LR)
-    loss_pi, stat = 0, 0
-    for e, pi in zip(eps_data, pis):
-        T = e["r"].shape[0]
-        now = slice(0, T)
-        q1, q2 = critic(e["pa"], e["o"], now, pi["act"][now])
-        loss_pi = loss_pi + (alpha * pi["reg"][now] - torch.min(q1, q2).squeeze(-1)).sum()
-        stat = stat + pi["reg"][now].detach().sum()
-    loss_pi, stat = loss_pi / n0, stat / n0
-    actor_opt.zero_grad()
-    loss_pi.backward()
-    actor_opt.step()
-    critic.requires_grad_(True)
-    with torch.no_grad():
-        for tp, p in zip(target.parameters(), critic.parameters()):
-            tp.mul_(1 - TAU).add_(p, alpha=TAU)
-    alpha_opt = torch.optim.Adam([log_alpha], lr=ALPHA_LR)
-    alpha_loss = (log_alpha.exp() * (D_BAR - stat)).sum()
-    alpha_opt.zero_grad()
-    alpha_loss.backward()
-    alpha_opt.step()
-    summarise(arrays, "after", {**actor.named(), **critic.named("critic"), **target.named("critic_target")})
-    arrays["after.log_alpha"] = log_alpha.detach().clone().reshape(1, 1)
-    arrays["critic_loss"] = [[loss_q.item()]]
-    arrays["actor_loss"] = [[loss_pi.item()]]
-    arrays["statistic"] = [[stat.item()]]
-    write(name, arrays)
+    return eps_data, arrays
 
 
 PPO_LAMBDA, PPO_EPOCHS, PPO_CLIP, PPO_VF, PPO_ENT, PPO_MAX_NORM = 0.8, 3, 0.2, 0.5, 0.05, 0.3  # not the defaults
@@ -773,7 +722,7 @@ if __name__ == "__main__":
         "ppo_continuous": lambda: ppo_case("ppo_continuous", discrete=False, seed=23),
         "adv_on_discrete": lambda: ppo_case("adv_on_discrete", discrete=True, seed=24, advisor=True),
         "adv_on_continuous": lambda: ppo_case("adv_on_continuous", discrete=False, seed=25, advisor=True),
-        "cosil_pixels": lambda: pixel_case("cosil_pixels", seed=26),
+        "cosil_pixels": lambda: case("cosil_pixels", discrete=False, cosil=True, seed=26, pixels=True),
     }
     unknown = [n for n in sys.argv[1:] if n not in cases]
     if unknown:
