@@ -3,9 +3,13 @@
 // trains it, or evaluates a saved run through cosil::Policy.
 #pragma once
 
+#include <algorithm>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "cosil/cosil.hpp"
 #include "cosil/learner/methods.hpp"
@@ -80,6 +84,7 @@ inline RunOptions read_run_config(const std::filesystem::path& dir) {
                                    {"ppo_decay", record::format(defaults.ppo_decay)}})
     kv.absent_means(key, value);  // the on-policy keys (cosil 0.1.0 before PPO)
   kv.absent_means("envs", record::format(TrainConfig{}.envs));
+  kv.absent_means("eval_envs", "1");  // runs of cosil 0.1.0 before batched evaluation played one episode at a time
   RunOptions o;
   kv.fill(o);
   kv.fill(o.learner);
@@ -129,8 +134,14 @@ template <class Env, class Memory>
 int eval_with(const RunOptions& o, const std::filesystem::path& dir, int episodes, std::uint64_t seed) {
   auto policy = Policy<typename Env::ActionSpace, Memory>::template load<typename Env::ObservationSpace>(dir / "policy.cosil");
   Env env;
+  std::deque<Env> more;  // the episodes played beside env's (--envs)
+  const int slots = std::min(o.train.eval_envs, episodes);
+  require(detail::add_environments_like(env, slots - 1, more), "envs", o.train.eval_envs,
+          "needs an environment type that can be copied or default-constructed");
+  std::vector<Env*> envs{&env};
+  for (Env& e : more) envs.push_back(&e);
   Rng rng(seed);
-  const Evaluation ev = evaluate(policy, env, episodes, rng);
+  const Evaluation ev = evaluate(policy, std::span<Env* const>(envs), episodes, rng);
   std::printf("{\"run\": \"%s\", \"domain\": \"%s\", \"method\": \"%s\", \"episodes\": %d, \"seed\": %llu, \"return\": %.6g, "
               "\"success\": %.6g, \"length\": %.6g}\n",
               dir.string().c_str(), o.domain.c_str(), o.method.c_str(), episodes, static_cast<unsigned long long>(seed),

@@ -224,19 +224,22 @@ int train(int argc, char** argv) {
 }
 
 int eval(int argc, char** argv) {
-  const Args a(argc, argv, 2, {{"run", ""}, {"episodes", ""}, {"seed", ""}, {"threads", ""}});
+  const Args a(argc, argv, 2, {{"run", ""}, {"episodes", ""}, {"seed", ""}, {"threads", ""}, {"envs", ""}});
   if (a.help()) {
     std::printf(
-        "usage: cosil eval --run DIR [--episodes K] [--seed S]\n"
+        "usage: cosil eval --run DIR [--episodes K] [--seed S] [--envs N] [--threads T]\n"
         "Plays K deterministic episodes (default: the run's evaluation count) of the run's saved policy (policy.cosil,\n"
-        "through cosil::Policy) on a fresh environment seeded with S (default: the run's seed + 1); prints one JSON line.\n");
+        "through cosil::Policy) on fresh environments seeded with S (default: the run's seed + 1); prints one JSON line.\n"
+        "--envs N: at most N episodes side by side, one batched forward per step (default 32; 1: one at a time);\n"
+        "episode i is the same episode whatever N, up to the rounding of the batched products.\n");
     return 0;
   }
   if (!a.has("run")) throw Error("--run DIR is required");
   const std::filesystem::path dir = a.str("run");
-  const RunOptions o = read_run_config(dir);
+  RunOptions o = read_run_config(dir);
   const DomainEntry& d = find_domain(o.domain);
   const int episodes = static_cast<int>(a.integer("episodes", o.train.eval_episodes, 1, 10000000));
+  o.train.eval_envs = static_cast<int>(a.integer("envs", TrainConfig{}.eval_envs, 1, 4096));
   const auto seed = static_cast<std::uint64_t>(a.integer("seed", static_cast<long>(o.train.seed) + 1, 0, 1L << 40));
   nn::set_num_threads(static_cast<int>(a.integer("threads", 1, 1, 256)));
   return d.eval(o, dir, episodes, seed);

@@ -43,6 +43,18 @@ grep -q "^batch_episodes=4$" "$dir/ppo-envs/run.cfg" || fail "--batch is not the
 "$cosil" eval --run "$dir/ppo-envs" --episodes 2 >/dev/null || fail "cosil eval of ppo with --envs 3"
 echo "ok: ppo trains with --envs 3 (recorded in run.cfg) and evaluates"
 passed=$((passed + 1))
+# batched evaluation: the episodes side by side (the default) are those played one at a time, to float rounding
+seq=$("$cosil" eval --run "$dir/cosil-lstm" --episodes 7 --envs 1)
+bat=$("$cosil" eval --run "$dir/cosil-lstm" --episodes 7)
+field() { echo "$1" | grep -o "\"$2\": [-0-9.e+]*" | grep -o '[-0-9.e+]*$'; }
+[ "$(field "$seq" success)" = "$(field "$bat" success)" ] && [ "$(field "$seq" length)" = "$(field "$bat" length)" ] ||
+  fail "cosil eval side by side differs from one at a time: $bat vs $seq"
+awk -v a="$(field "$seq" return)" -v b="$(field "$bat" return)" 'BEGIN { d = a - b; exit !(d < 1e-4 && d > -1e-4) }' ||
+  fail "cosil eval side by side: return $(field "$bat" return) vs $(field "$seq" return) one at a time"
+grep -q "^eval_envs=32$" "$dir/cosil-lstm/run.cfg" || fail "run.cfg does not record eval_envs"
+echo "ok: cosil eval plays its episodes side by side as one at a time (return $(field "$bat" return)), run.cfg records eval_envs"
+passed=$((passed + 1))
+expect_refusal "--envs = '0'" "$cosil" eval --run "$dir/cosil-lstm" --envs 0
 expect_refusal "--divergence-form = 'tanh'" "$cosil" train "${tiny[@]}" --divergence-form tanh --out "$dir/x"
 "$cosil" train "${tiny[@]}" --method cosil --divergence-form reference --out "$dir/reference" >/dev/null
 grep -q "^divergence_form=reference$" "$dir/reference/run.cfg" || fail "run.cfg does not record divergence_form=reference"

@@ -45,11 +45,11 @@ struct Interrupting : A {
   }
   template <class Observation>
     requires requires(A& a, const std::vector<typename A::ActingState*>& s, const std::vector<const Observation*>& o,
-                      const std::vector<Rng*>& r, std::vector<typename A::Action>& out) { a.act_batch(s, o, r, out); }
-  void act_batch(const std::vector<typename A::ActingState*>& s, const std::vector<const Observation*>& o,
+                      const std::vector<Rng*>& r, std::vector<typename A::Action>& out) { a.act_batch(s, o, true, r, out); }
+  void act_batch(const std::vector<typename A::ActingState*>& s, const std::vector<const Observation*>& o, bool deterministic,
                  const std::vector<Rng*>& r, std::vector<typename A::Action>& out) {
-    tick();  // one event per batched step of several environments
-    A::act_batch(s, o, r, out);
+    tick();  // one event per batched step of several environments (a rollout, or the evaluation's episodes)
+    A::act_batch(s, o, deterministic, r, out);
   }
   Statistics update(const EpisodeBatch<typename A::Scalar>& b) {
     tick();

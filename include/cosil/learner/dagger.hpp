@@ -16,6 +16,7 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <vector>
 
 #include "cosil/core/rng.hpp"
 #include "cosil/core/spaces.hpp"
@@ -150,6 +151,16 @@ class Dagger {
   Action act(ActingState& state, const Observation& observation, bool deterministic, Rng& rng) {
     return act_step<ActionSpaceT>(actor_, discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian, shape_.size, state,
                                   observation, deterministic, rng, acting_);
+  }
+
+  /// The same for several environments at once, one batched forward (batched evaluation, the on-policy rollouts):
+  /// the action of (*states[i], *observations[i]) with random stream *rngs[i], as act would choose it up to the
+  /// rounding of a K-wide product.
+  template <class Observation>
+  void act_batch(const std::vector<ActingState*>& states, const std::vector<const Observation*>& observations, bool deterministic,
+                 const std::vector<Rng*>& rngs, std::vector<Action>& actions) {
+    act_steps<ActionSpaceT>(actor_, discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian, shape_.size, states,
+                            observations, deterministic, rngs, actions, acting_);
   }
 
   // ---- persistence ---------------------------------------------------------------------------------------

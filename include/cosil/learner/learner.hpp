@@ -352,6 +352,16 @@ class Learner {
                                   observation, deterministic, rng, acting_);
   }
 
+  /// The same for several environments at once, one batched forward (batched evaluation, the on-policy rollouts):
+  /// the action of (*states[i], *observations[i]) with random stream *rngs[i], as act would choose it up to the
+  /// rounding of a K-wide product.
+  template <class Observation>
+  void act_batch(const std::vector<ActingState*>& states, const std::vector<const Observation*>& observations, bool deterministic,
+                 const std::vector<Rng*>& rngs, std::vector<Action>& actions) {
+    act_steps<ActionSpaceT>(actor_, discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian, shape_.size, states,
+                            observations, deterministic, rngs, actions, acting_);
+  }
+
   // ---- persistence ---------------------------------------------------------------------------------------
   /// The deployable policy: the actor's parameters (cosil parameter file, cosil/nn/serialize.hpp).
   void save_policy(const std::filesystem::path& path) const { nn::save_parameters(path, actor_params_); }

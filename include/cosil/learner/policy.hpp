@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "cosil/core/rng.hpp"
 #include "cosil/core/spaces.hpp"
@@ -145,6 +146,13 @@ class Policy {
   Action act(State& state, const Observation& observation) {
     return act_step<ActionSpaceT>(actor_, head_, shape_.size, state, observation, /*deterministic=*/true, unused_rng_, acting_);
   }
+  /// K episodes at once (K robots, batched evaluation): one batched forward gives the action of each
+  /// (*states[i], *observations[i]) — act's action up to the rounding of a K-wide product.
+  template <class Observation>
+  void act_batch(const std::vector<State*>& states, const std::vector<const Observation*>& observations, std::vector<Action>& actions) {
+    unused_rngs_.assign(states.size(), &unused_rng_);
+    act_steps<ActionSpaceT>(actor_, head_, shape_.size, states, observations, /*deterministic=*/true, unused_rngs_, actions, acting_);
+  }
 
  private:
   Policy() = default;
@@ -162,6 +170,7 @@ class Policy {
   State state_;
   ActingWorkspace<S, Rnn> acting_;
   Rng unused_rng_{0};  // deterministic acting draws nothing
+  std::vector<Rng*> unused_rngs_;
 };
 
 }  // namespace cosil

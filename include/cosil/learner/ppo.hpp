@@ -248,13 +248,14 @@ class PolicyOptimisation {
                                   observation, deterministic, rng, acting_);
   }
 
-  /// The training policy of several environments at once, one batched forward (the loop's `envs` > 1): sampled
-  /// actions for (*states[i], *observations[i]), with random stream *rngs[i].
+  /// The same for several environments at once, one batched forward (the loop's `envs` > 1, batched evaluation):
+  /// the action of (*states[i], *observations[i]) with random stream *rngs[i], as act would choose it up to the
+  /// rounding of a K-wide product.
   template <class Observation>
-  void act_batch(const std::vector<ActingState*>& states, const std::vector<const Observation*>& observations,
+  void act_batch(const std::vector<ActingState*>& states, const std::vector<const Observation*>& observations, bool deterministic,
                  const std::vector<Rng*>& rngs, std::vector<Action>& actions) {
     act_steps<ActionSpaceT>(actor_, discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian, shape_.size, states,
-                            observations, /*deterministic=*/false, rngs, actions, acting_);
+                            observations, deterministic, rngs, actions, acting_);
   }
 
   // ---- persistence ---------------------------------------------------------------------------------------

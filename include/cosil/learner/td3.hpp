@@ -188,6 +188,16 @@ class Td3 {
                                   acting_);
   }
 
+  /// The same for several environments at once, one batched forward (batched evaluation, the on-policy rollouts):
+  /// the action of (*states[i], *observations[i]) with random stream *rngs[i], as act would choose it up to the
+  /// rounding of a K-wide product.
+  template <class Observation>
+  void act_batch(const std::vector<ActingState*>& states, const std::vector<const Observation*>& observations, bool deterministic,
+                 const std::vector<Rng*>& rngs, std::vector<Action>& actions) {
+    act_steps<ActionSpaceT>(actor_, PolicyHead::deterministic_tanh, shape_.size, states, observations, deterministic, rngs, actions,
+                            acting_);
+  }
+
   // ---- persistence ---------------------------------------------------------------------------------------
   /// The deployable policy: the actor's parameters (read back by cosil::Policy).
   void save_policy(const std::filesystem::path& path) const { nn::save_parameters(path, actor_params_); }

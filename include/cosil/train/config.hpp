@@ -21,6 +21,7 @@ struct TrainConfig {
   long replay_capacity = 1'000'000;  ///< in transitions
   int eval_interval = 5;          ///< evaluate every this many iterations (§3.7)
   int eval_episodes = 20;         ///< K deterministic episodes
+  int eval_envs = 32;             ///< at most this many evaluation episodes side by side, one batched forward per step
   int checkpoint_every = 100;     ///< iterations between checkpoints (and one at the end)
   std::uint64_t seed = 0;
   std::filesystem::path out;      ///< run folder ("" = write nothing)
@@ -37,6 +38,7 @@ struct TrainConfig {
     require(replay_capacity >= 1, "replay_capacity", replay_capacity, "must be >= 1");
     require(eval_interval >= 1, "eval_interval", eval_interval, "must be >= 1");
     require(eval_episodes >= 1, "eval_episodes", eval_episodes, "must be >= 1");
+    require(eval_envs >= 1 && eval_envs <= 4096, "eval_envs", eval_envs, "must be in [1, 4096] (1: one episode at a time)");
     require(checkpoint_every >= 1, "checkpoint_every", checkpoint_every, "must be >= 1");
   }
 };
@@ -55,6 +57,7 @@ void visit_fields(C& c, V&& v) {
   v("replay_capacity", c.replay_capacity, "replay capacity in transitions");
   v("eval_interval", c.eval_interval, "evaluate every this many iterations");
   v("eval_episodes", c.eval_episodes, "K deterministic evaluation episodes");
+  v("eval_envs", c.eval_envs, "at most this many evaluation episodes side by side, one batched forward per step (1: one at a time)");
   v("checkpoint_every", c.checkpoint_every, "checkpoint every this many iterations (and at the end); --resume continues from it");
   v("seed", c.seed, "seed of initialisation, rollouts and updates (evaluation uses seed + 1)");
 }

@@ -7,8 +7,8 @@
 //   episodes, or B transitions for the Markovian methods); evaluate when due; checkpoint when due.
 // For a method with needs_expert the expert is queried at every observation of every episode, the last one
 // included [D1], also in the warm-up; the trainer then requires a PrivilegedEnv and an Expert. Other methods
-// (SAC, TD3) train on a plain Env. Evaluation plays K deterministic episodes on a separate environment seeded
-// with seed + 1.
+// (SAC, TD3) train on a plain Env. Evaluation plays K deterministic episodes on separate environments, seeded
+// with seed + 1, side by side with one batched forward per step (TrainConfig::eval_envs).
 //
 // Outputs in the run folder, each written atomically (temporary file, then rename):
 //   progress.csv  one row per evaluation: env_step, episodes, updates, wall_s, eval_return, eval_success,
@@ -43,6 +43,7 @@
 #include <functional>
 #include <numeric>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <string>
 #include <type_traits>
@@ -118,29 +119,143 @@ inline std::string format_double(double v) {
 }
 }  // namespace detail
 
-/// Deterministic evaluation: K episodes of `agent`'s deterministic policy on `env` (§3.7). `agent` is any
-/// Agent, or a deployable cosil::Policy.
+/// One evaluation episode: its return, its length and whether it succeeded.
+struct EpisodeOutcome {
+  double episode_return = 0;
+  int length = 0;
+  bool success = false;
+};
+
+namespace detail {
+/// `n` more environments like `first`, for slots played beside it: copies of it where E can be copied (so that a
+/// configured environment's settings carry), default-constructed ones where it can only be default-constructed.
+/// False (nothing added) where E can be neither.
+template <Env E>
+bool add_environments_like(const E& first, int n, std::deque<E>& out) {
+  if constexpr (std::copy_constructible<E>) {
+    for (int i = 0; i < n; ++i) out.emplace_back(first);
+    return true;
+  } else if constexpr (std::default_initializable<E>) {
+    for (int i = 0; i < n; ++i) out.emplace_back();
+    return true;
+  } else {
+    return n == 0;
+  }
+}
+}  // namespace detail
+
+/// K deterministic episodes of `agent`'s policy (§3.7) played on the environments `envs` side by side, in episode
+/// order: each environment plays one episode after another while episodes remain to be started, and with more than
+/// one environment all those playing act with one batched forward per step where the agent has act_batch (every
+/// learner and cosil::Policy; otherwise one act per environment). Episode i is reset by the i-th reset drawing from
+/// `rng`, however many environments there are: deterministic acting draws nothing and an environment draws only
+/// when it is reset (docs/domains.md §0), so episode i is the same episode with one environment or with K — up to
+/// the rounding of a K-wide product instead of a 1-wide one, which can move a return in its last digits or, rarely,
+/// flip an action between two equally good ones. With one environment the agent's act is called step by step.
 template <class AgentT, Env E>
-Evaluation evaluate(AgentT& agent, E& env, int episodes, Rng& rng) {
+std::vector<EpisodeOutcome> play_evaluation_episodes(AgentT& agent, std::span<E* const> envs, int episodes, Rng& rng) {
+  require(!envs.empty(), "evaluation environments", envs.size(), "must be at least one");
+  using Action = action_t<E>;
+  using Observation = observation_t<E>;
+  using State = decltype(agent.initial_state());
+  constexpr bool learner_batch = requires(std::vector<State*> s, std::vector<const Observation*> o, std::vector<Rng*> r,
+                                          std::vector<Action> a) { agent.act_batch(s, o, true, r, a); };
+  constexpr bool policy_batch = requires(std::vector<State*> s, std::vector<const Observation*> o, std::vector<Action> a) {
+    agent.act_batch(s, o, a);
+  };
+  const auto act_one = [&](State& state, const Observation& obs) {
+    if constexpr (requires { agent.act(state, obs, true, rng); }) return agent.act(state, obs, true, rng);
+    else return agent.act(state, obs);
+  };
+  struct Slot {
+    bool playing = false;
+    int episode = 0, steps = 0;
+    double episode_return = 0;
+    State state;
+    Observation obs{};
+  };
+  std::vector<EpisodeOutcome> outcomes(static_cast<std::size_t>(std::max(episodes, 0)));
+  std::vector<Slot> slots(std::min(envs.size(), outcomes.size()));
+  int started = 0;
+  const auto begin = [&](std::size_t i) {
+    Slot& sl = slots[i];
+    sl.playing = started < episodes;
+    if (!sl.playing) return;
+    sl.episode = started++;
+    sl.state = agent.initial_state();
+    sl.obs = envs[i]->reset(rng);
+    sl.steps = 0;
+    sl.episode_return = 0;
+  };
+  for (std::size_t i = 0; i < slots.size(); ++i) begin(i);
+  std::vector<State*> states;
+  std::vector<const Observation*> observations;
+  std::vector<Rng*> rngs;
+  std::vector<std::size_t> playing;
+  std::vector<Action> actions;
+  for (;;) {
+    states.clear();
+    observations.clear();
+    playing.clear();
+    for (std::size_t i = 0; i < slots.size(); ++i)
+      if (slots[i].playing) {
+        playing.push_back(i);
+        states.push_back(&slots[i].state);
+        observations.push_back(&slots[i].obs);
+      }
+    if (playing.empty()) break;
+    if constexpr (learner_batch || policy_batch) {
+      if (slots.size() > 1) {
+        rngs.assign(playing.size(), &rng);
+        if constexpr (learner_batch) agent.act_batch(states, observations, true, rngs, actions);
+        else agent.act_batch(states, observations, actions);
+      }
+    }
+    if (!(learner_batch || policy_batch) || slots.size() == 1) {
+      actions.clear();
+      for (std::size_t k = 0; k < playing.size(); ++k) actions.push_back(act_one(*states[k], *observations[k]));
+    }
+    for (std::size_t k = 0; k < playing.size(); ++k) {
+      const std::size_t i = playing[k];
+      Slot& sl = slots[i];
+      const Step<Observation> st = envs[i]->step(actions[k]);
+      sl.episode_return += st.reward;
+      sl.obs = st.observation;
+      ++sl.steps;
+      if (st.done() || sl.steps >= envs[i]->episode_limit()) {
+        outcomes[static_cast<std::size_t>(sl.episode)] = {sl.episode_return, sl.steps, st.success};
+        begin(i);
+      }
+    }
+  }
+  return outcomes;
+}
+
+/// The means of K evaluation episodes, summed in episode order.
+inline Evaluation summarize_evaluation(const std::vector<EpisodeOutcome>& outcomes) {
   Evaluation ev;
-  for (int i = 0; i < episodes; ++i) {
-    auto state = agent.initial_state();
-    auto obs = env.reset(rng);
-    double ret = 0;
-    int steps = 0;
-    Step<observation_t<E>> st{};
-    do {
-      if constexpr (requires { agent.act(state, obs, true, rng); }) st = env.step(agent.act(state, obs, true, rng));
-      else st = env.step(agent.act(state, obs));
-      ret += st.reward;
-      obs = st.observation;
-      ++steps;
-    } while (!st.done() && steps < env.episode_limit());
-    ev.mean_return += ret / episodes;
-    ev.success_rate += (st.success ? 1.0 : 0.0) / episodes;
-    ev.mean_length += static_cast<double>(steps) / episodes;
+  const double k = static_cast<double>(outcomes.size());
+  for (const auto& o : outcomes) {
+    ev.mean_return += o.episode_return / k;
+    ev.success_rate += (o.success ? 1.0 : 0.0) / k;
+    ev.mean_length += static_cast<double>(o.length) / k;
   }
   return ev;
+}
+
+/// Deterministic evaluation: K episodes of `agent`'s deterministic policy on `env` (§3.7), one after another.
+/// `agent` is any Agent, or a deployable cosil::Policy.
+template <class AgentT, Env E>
+Evaluation evaluate(AgentT& agent, E& env, int episodes, Rng& rng) {
+  E* const one[] = {&env};
+  return summarize_evaluation(play_evaluation_episodes(agent, std::span<E* const>(one), episodes, rng));
+}
+
+/// The same K episodes on several environments side by side, one batched forward per step
+/// (play_evaluation_episodes).
+template <class AgentT, Env E>
+Evaluation evaluate(AgentT& agent, std::span<E* const> envs, int episodes, Rng& rng) {
+  return summarize_evaluation(play_evaluation_episodes(agent, envs, episodes, rng));
 }
 
 /// The training loop. `Labels` is rollout::ExpertLabels<X> (the expert is queried) or rollout::NoLabels; the
@@ -260,12 +375,19 @@ class Trainer {
       require(on_policy, "envs", config_.envs,
               detail::concat("several environments are for the on-policy methods (ppo, adv-on); ", AgentT::method,
                              " collects one episode per iteration"));
-      if constexpr (std::default_initializable<E>) {
-        for (int i = 1; i < config_.envs; ++i) slot_envs_.emplace_back();
-        for (int i = 1; i < config_.envs; ++i) slot_rngs_.emplace_back(config_.seed ^ (0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(i)));
-      } else {
-        require(false, "envs", config_.envs, "needs an environment type that can be default-constructed (one per slot)");
-      }
+      require(detail::add_environments_like(env_, config_.envs - 1, slot_envs_), "envs", config_.envs,
+              "needs an environment type that can be copied or default-constructed (one per slot)");
+      for (int i = 1; i < config_.envs; ++i) slot_rngs_.emplace_back(config_.seed ^ (0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(i)));
+    }
+    // the evaluation's environments side by side (play_evaluation_episodes): min(eval_envs, K) where E can be copied
+    // or default-constructed, else one at a time
+    const int eval_slots = std::min(config_.eval_envs, config_.eval_episodes);
+    eval_envs_.push_back(&eval_env_);
+    if (detail::add_environments_like(eval_env_, eval_slots - 1, eval_slot_envs_)) {
+      for (E& e : eval_slot_envs_) eval_envs_.push_back(&e);
+    } else {
+      require(config_.eval_envs <= 1, "eval_envs", config_.eval_envs,
+              "needs an environment type that can be copied or default-constructed (one per evaluation slot)");
     }
     if constexpr (on_policy)  // the rollout lives in replay_: an eviction would drop part of it
       require(config_.replay_capacity >= static_cast<long>(config_.batch_episodes) * limit_, "replay_capacity", config_.replay_capacity,
@@ -324,10 +446,7 @@ class Trainer {
   /// The random stream of environment slot i of a rollout with envs > 1: slot 0 is the loop's own (rng_), slot i
   /// its own stream, seeded from the run's seed and i.
   Rng& slot_rng(int i) { return i == 0 ? rng_ : slot_rngs_[static_cast<std::size_t>(i - 1)]; }
-  E& slot_env(int i) {
-    if constexpr (std::default_initializable<E>) return i == 0 ? env_ : slot_envs_[static_cast<std::size_t>(i - 1)];
-    else return env_;
-  }
+  E& slot_env(int i) { return i == 0 ? env_ : slot_envs_[static_cast<std::size_t>(i - 1)]; }
 
   /// One rollout of B whole episodes from `envs` environments stepped together, one batched forward of the training
   /// policy per step (Agent::act_batch): each slot plays episodes with its own environment and random stream while
@@ -336,7 +455,7 @@ class Trainer {
   /// resumed run collects it again exactly. False when dropped or when a non-finite observation stopped the run.
   bool collect_rollout() {
     if constexpr (requires(std::vector<typename AgentT::ActingState*> st, std::vector<const observation_t<E>*> o,
-                           std::vector<Rng*> r, std::vector<action_t<E>> a) { learner_.act_batch(st, o, r, a); }) {
+                           std::vector<Rng*> r, std::vector<action_t<E>> a) { learner_.act_batch(st, o, false, r, a); }) {
       const Stopwatch timer{collect_seconds_};
       const int N = config_.envs, B = config_.batch_episodes;
       const Rng rng_before = rng_;
@@ -391,7 +510,7 @@ class Trainer {
           observations.push_back(&sl.obs);
           rngs.push_back(&slot_rng(i));
         }
-        timed(time_.acting, [&] { learner_.act_batch(states, observations, rngs, actions); });
+        timed(time_.acting, [&] { learner_.act_batch(states, observations, /*deterministic=*/false, rngs, actions); });
         for (std::size_t k = 0; k < active.size(); ++k) {
           const int i = active[k];
           Slot& sl = slots[static_cast<std::size_t>(i)];
@@ -558,7 +677,7 @@ class Trainer {
 
   void evaluate_now() {
     last_eval_iteration_ = env_steps_ / limit_;
-    Evaluation ev = timed(time_.evaluation, [&] { return evaluate(learner_, eval_env_, config_.eval_episodes, eval_rng_); });
+    Evaluation ev = timed(time_.evaluation, [&] { return evaluate(learner_, std::span<E* const>(eval_envs_), config_.eval_episodes, eval_rng_); });
     ev.env_steps = env_steps_;
     ev.episodes = episodes_;
     ev.updates = updates_;
@@ -842,6 +961,8 @@ class Trainer {
   TimeBreakdown time_;                     // likewise, by part
   std::deque<E> slot_envs_;                // envs > 1: the environments of slots 1 … N−1 (a deque: E need not move)
   std::vector<Rng> slot_rngs_;             // and their random streams
+  std::deque<E> eval_slot_envs_;           // the evaluation's environments beside eval_env_ (TrainConfig::eval_envs)
+  std::vector<E*> eval_envs_;              // eval_env_ and those
   TrainResult result_;
   // the schedule's position (what a checkpoint holds besides the agent, the replay and the random streams)
   enum class Phase : std::uint8_t { warmup, warmup_updates, iterating, finished };
