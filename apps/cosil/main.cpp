@@ -30,6 +30,7 @@ DomainEntry lunarlander_v_entry();
 #endif
 #if COSIL_HAVE_BULLET
 DomainEntry block_picking_entry();
+DomainEntry block_picking_sim2real_entry();
 #endif
 #if COSIL_HAVE_MUJOCO
 DomainEntry bumps_1d_entry();
@@ -48,6 +49,7 @@ std::vector<DomainEntry> registry() {
 #endif
 #if COSIL_HAVE_BULLET
   r.push_back(block_picking_entry());
+  r.push_back(block_picking_sim2real_entry());
 #endif
 #if COSIL_HAVE_BOX2D
   r.push_back(lunarlander_p_entry());
@@ -71,6 +73,7 @@ const std::map<std::string, std::string>& unavailable() {
 #endif
 #if !COSIL_HAVE_BULLET
       {"block-picking", "needs the Bullet adapter, which is off in this build (install libbullet-dev, then reconfigure)"},
+      {"block-picking-sim2real", "needs the Bullet adapter, which is off in this build (install libbullet-dev, then reconfigure)"},
 #endif
   };
   return m;
@@ -113,6 +116,7 @@ std::map<std::string, std::string> train_options(RunOptions& o) {
   allowed["alpha"] = "adaptive | fixed:VALUE | linear | exponential (sets alpha-mode and alpha-fixed)";
   allowed["out"] = "run folder (default runs/DOMAIN-METHOD-SEED); refused if it holds a run or another run is writing it";
   allowed["overwrite"] = "(no value) replace the run already in --out";
+  allowed["sim2real"] = "(no value) Block-Picking with its sim-to-real noise (the domain block-picking-sim2real)";
   allowed["resume"] = "DIR: continue the run in DIR from its last checkpoint, bit for bit (alone: DIR/run.cfg says the rest)";
   return allowed;
 }
@@ -162,14 +166,20 @@ int resume(const Args& a) {
 
 int train(int argc, char** argv) {
   RunOptions o;
-  const Args a(argc, argv, 2, train_options(o), {"overwrite"});
+  const Args a(argc, argv, 2, train_options(o), {"overwrite", "sim2real"});
   if (a.help()) {
     std::printf("%s", train_help().c_str());
     return 0;
   }
   if (a.has("resume")) return resume(a);
   if (!a.has("domain")) throw Error("--domain is required (available: " + domain_names() + ")");
-  const DomainEntry& d = find_domain(a.str("domain"));
+  std::string domain = a.str("domain");
+  if (a.has("sim2real")) {  // the domain with its sim-to-real noise: a domain of its own, so run.cfg records it
+    if (domain != "block-picking" && domain != "block-picking-sim2real")
+      throw Error("--sim2real: the sim-to-real noise is Block-Picking's (--domain block-picking), not " + domain + "'s");
+    domain = "block-picking-sim2real";
+  }
+  const DomainEntry& d = find_domain(domain);
   // the domain's defaults first, then every flag given
   auto& l = o.learner;
   auto& t = o.train;

@@ -55,6 +55,7 @@ grep -q "^eval_envs=32$" "$dir/cosil-lstm/run.cfg" || fail "run.cfg does not rec
 echo "ok: cosil eval plays its episodes side by side as one at a time (return $(field "$bat" return)), run.cfg records eval_envs"
 passed=$((passed + 1))
 expect_refusal "--envs = '0'" "$cosil" eval --run "$dir/cosil-lstm" --envs 0
+expect_refusal "--sim2real: the sim-to-real noise is Block-Picking's" "$cosil" train "${tiny[@]}" --sim2real --out "$dir/x"
 expect_refusal "--divergence-form = 'tanh'" "$cosil" train "${tiny[@]}" --divergence-form tanh --out "$dir/x"
 "$cosil" train "${tiny[@]}" --method cosil --divergence-form reference --out "$dir/reference" >/dev/null
 grep -q "^divergence_form=reference$" "$dir/reference/run.cfg" || fail "run.cfg does not record divergence_form=reference"
@@ -149,6 +150,12 @@ if "$cosil" domains | grep -q "^block-picking  *Block-Picking"; then
   awk -v b="$bytes" 'BEGIN { exit !(b > 28000 && b < 42336) }' || fail "block-picking stores $bytes bytes per transition"
   "$cosil" eval --run "$dir/pixels" --episodes 1 | grep -q '"method": "cosil"' || fail "cosil eval of block-picking"
   echo "ok: block-picking trains from pixels ($bytes bytes per stored transition) and evaluates"
+  passed=$((passed + 1))
+  "$cosil" train --domain block-picking --sim2real --method cosil --warmup-episodes 1 --iterations 1 --updates-per-step 0.02 \
+    --eval-episodes 2 --batch 2 --out "$dir/sim2real" >/dev/null
+  grep -q "^domain=block-picking-sim2real$" "$dir/sim2real/run.cfg" || fail "--sim2real is not recorded as the domain in run.cfg"
+  "$cosil" eval --run "$dir/sim2real" --episodes 2 | grep -q '"domain": "block-picking-sim2real"' || fail "cosil eval of block-picking-sim2real"
+  echo "ok: block-picking --sim2real trains as the domain block-picking-sim2real and evaluates"
   passed=$((passed + 1))
 fi
 echo "program checks: $passed passed, 0 failed"

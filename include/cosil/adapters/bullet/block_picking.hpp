@@ -470,7 +470,18 @@ struct BlockPickingExpert {
   }
 };
 
+/// Block-Picking with the sim-to-real noise on (BlockPickingOptions::noise, §5.2), the environment of the paper's
+/// training for the real robot, as a type of its own: default-constructible with the noise, so that the program
+/// (`cosil train --domain block-picking-sim2real`, or `--domain block-picking --sim2real`), its run.cfg and the
+/// evaluation's extra environments all get the noisy one. The expert is BlockPickingExpert.
+class BlockPickingSim2Real : public BlockPicking {
+ public:
+  BlockPickingSim2Real() : BlockPicking(BlockPickingOptions{.noise = true}) {}
+};
+
 static_assert(PrivilegedEnv<BlockPicking>);
 static_assert(Expert<BlockPickingExpert, BlockPicking>);
+static_assert(PrivilegedEnv<BlockPickingSim2Real>);
+static_assert(Expert<BlockPickingExpert, BlockPickingSim2Real>);
 
 }  // namespace cosil::bullet
