@@ -68,8 +68,11 @@ inline int write_figure(const std::vector<Group>& groups, const std::vector<Metr
     if (std::find(domains.begin(), domains.end(), g.domain) == domains.end()) domains.push_back(g.domain);
   const int panels = static_cast<int>(domains.size() * metrics.size());
   const int cols = std::min(panels, 3), rows = (panels + cols - 1) / cols;
-  static constexpr const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
-                                            "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f"};
+  // Okabe and Ito's colour-blind-safe set first (without its black, which the expert's line uses), then darker tones
+  // of Tol's muted set: neighbouring curves never share a hue family (tab10's red and brown could not be told apart
+  // in an 8-method panel)
+  static constexpr const char* colours[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00",
+                                            "#56B4E9", "#332288", "#999933", "#882255", "#44AA99"};
   std::ostringstream dat, gp;
   dat << "# cosil plot: one block per curve (gnuplot index), columns env_step mean std runs\n";
   gp << "# cosil plot: redraw with  gnuplot " << script.filename().string() << "\n";

@@ -166,3 +166,18 @@ TEST_CASE("a pixel policy is deployed by cosil::Policy and acts as the learner d
   // an image of another size is refused by name
   CHECK_THROWS_WITH((L(ObservationShape::of<ObservationSpace<float, 32, 32, 3>>(), cfg, 3)), Catch::Contains("84x84x3"));
 }
+
+TEST_CASE("an image encoder with extra inputs refuses forward and backward: its path is forward_columns", "[learner][pixels]") {
+  const ObservationShape shape = ObservationShape::of<Pixels>();
+  Rng rng(5);
+  ObservationEncoder<float> encoder(shape, 8, rng, /*extra_inputs=*/4, /*extra_width=*/3);
+  EncoderWorkspace<float> ws;
+  const nn::Matrix<float> x = nn::Matrix<float>::Zero(encoder.in(), 2);
+  CHECK_THROWS_WITH(encoder.forward(x, ws), Catch::Contains("extra inputs = 4") && Catch::Contains("forward_columns"));
+  const nn::Matrix<float> d = nn::Matrix<float>::Zero(encoder.out(), 2);
+  CHECK_THROWS_WITH(encoder.backward(x, ws, d), Catch::Contains("backward_columns"));
+  ObservationEncoder<float> plain(shape, 8, rng);  // without extra inputs, forward is its path
+  const nn::Matrix<float> images = nn::Matrix<float>::Zero(plain.in(), 2);
+  CHECK_NOTHROW(plain.forward(images, ws));
+  CHECK(plain.output(ws).rows() == plain.out());
+}

@@ -119,35 +119,28 @@ class ObservationEncoder {
   int out() const { return static_cast<int>(image_ ? conv_.out() + (extra_inputs_ > 0 ? extra_.out() : 0) : mlp_.out()); }
   int in() const { return static_cast<int>(image_ ? conv_.in() + extra_inputs_ : mlp_.in()); }
 
+  /// The encoder on X's columns: a vector encoder on [o; extra inputs], an image encoder on the images alone — one
+  /// with extra inputs (the pixel critic's shortcut) runs through forward_columns, which reads the images in place
+  /// and joins the extra branch.
   void forward(const nn::ConstRef<S>& X, EncoderWorkspace<S>& ws) const {
     if (!image_) return mlp_.forward(X, ws.mlp);
-    const nn::Index n = X.cols(), c = conv_.out();
+    require(extra_inputs_ == 0, "image encoder extra inputs", extra_inputs_,
+            "are joined by forward_columns (the pixel critic's shortcut), not by forward");
     conv_.forward(X.topRows(conv_.in()), ws.conv);
-    if (extra_inputs_ == 0) return;
-    extra_.forward(X.bottomRows(extra_inputs_), ws.extra);
-    nn::reserve_cols(ws.joined, out(), n);
-    ws.joined.topRows(c).leftCols(n) = conv_.output(ws.conv);
-    ws.joined.bottomRows(extra_.out()).leftCols(n) = extra_.output(ws.extra);
   }
   nn::ConstRef<S> output(EncoderWorkspace<S>& ws) const {
     if (!image_) return mlp_.output(ws.mlp);
     if (extra_inputs_ == 0) return conv_.output(ws.conv);
     return ws.joined.leftCols(ws.conv.columns);
   }
-  /// Parameter gradients (when `params`), and dX for the vector inputs (all of a vector encoder's; an image
-  /// encoder's extra inputs only — its bottom rows — the pixels being data) when given.
+  /// The backward of forward: parameter gradients (when `params`), and dX when given — a vector encoder's inputs
+  /// only: an image encoder has no input gradient, the pixels being data.
   void backward(const nn::ConstRef<S>& X, EncoderWorkspace<S>& ws, const nn::ConstRef<S>& dOut,
                 nn::MutRef<S>* dX = nullptr, bool params = true) {
     if (!image_) return mlp_.backward(X, ws.mlp, dOut, dX, params);
-    const nn::Index c = conv_.out();
-    if (params) conv_.backward(ws.conv, dOut.topRows(c));
-    if (extra_inputs_ == 0) return;
-    if (dX != nullptr) {
-      nn::MutRef<S> dx = dX->bottomRows(extra_inputs_);
-      extra_.backward(X.bottomRows(extra_inputs_), ws.extra, dOut.bottomRows(extra_.out()), &dx, params);
-    } else {
-      extra_.backward(X.bottomRows(extra_inputs_), ws.extra, dOut.bottomRows(extra_.out()), nullptr, params);
-    }
+    require(extra_inputs_ == 0, "image encoder extra inputs", extra_inputs_,
+            "are joined by forward_columns, whose backward is backward_columns");
+    if (params) conv_.backward(ws.conv, dOut);
   }
   /// The encoder at X's columns `cols` (sample c is X(:, cols[c])), with `extra` (its extra inputs × n) as the
   /// extra inputs of an encoder that takes them (null otherwise). An image encoder reads the images in place — the
