@@ -25,6 +25,7 @@ struct DomainInfo {
   std::string name;
   std::string description;
   PaperDefaults defaults;
+  bool discrete = false;  ///< its actions (the methods that support them: cosil methods)
 };
 
 /// Everything `cosil train` was asked for, resolved against the domain's defaults.
@@ -205,7 +206,8 @@ struct DomainEntry {
 
 template <class Env, class ExpertT>
 DomainEntry make_entry(std::string name, std::string description) {
-  return {{std::move(name), std::move(description), Env::paper_defaults}, &Domain<Env, ExpertT>::train, &Domain<Env, ExpertT>::eval,
+  return {{std::move(name), std::move(description), Env::paper_defaults, Env::ActionSpace::is_discrete}, &Domain<Env, ExpertT>::train,
+          &Domain<Env, ExpertT>::eval,
           &Domain<Env, ExpertT>::reference};
 }
 

@@ -458,6 +458,9 @@ int sweep(int argc, char** argv) {
 #if COSIL_HAVE_TOMLPLUSPLUS
   RunOptions o;
   SweepContext context{train_options(o), [](const std::string& d) { find_domain(d); }, [](const std::string& m) { find_method(m); },
+                       [](const std::string& d, const std::string& m) {
+                         require_action_space(find_method(m.empty() ? RunOptions{}.method : m), find_domain(d).info.discrete, d);
+                       },
                        std::filesystem::canonical("/proc/self/exe")};
   return sweep_command(argc, argv, context);
 #else
@@ -468,11 +471,15 @@ int sweep(int argc, char** argv) {
 }
 
 int domains() {
+  int width = 18;  // the names' column
+  for (const auto& e : registry()) width = std::max(width, static_cast<int>(e.info.name.size()));
+  for (const auto& [name, why] : unavailable()) width = std::max(width, static_cast<int>(name.size()));
   for (const auto& e : registry())
-    std::printf("%-18s %s\n%-18s defaults: %d iterations, %.2g updates/step, gamma %.2g, lr %.2g, alpha lr %.2g, D-bar %.2g, %d eval episodes every %d iterations\n",
-                e.info.name.c_str(), e.info.description.c_str(), "", e.info.defaults.iterations, e.info.defaults.updates_per_step, e.info.defaults.gamma,
+    std::printf("%-*s %s\n%-*s %s actions; defaults: %d iterations, %.2g updates/step, gamma %.2g, lr %.2g, alpha lr %.2g, D-bar %.2g, %d eval episodes every %d iterations\n",
+                width, e.info.name.c_str(), e.info.description.c_str(), width, "", e.info.discrete ? "discrete" : "continuous",
+                e.info.defaults.iterations, e.info.defaults.updates_per_step, e.info.defaults.gamma,
                 e.info.defaults.lr, e.info.defaults.alpha_lr, e.info.defaults.target_divergence, e.info.defaults.eval_episodes, e.info.defaults.eval_interval);
-  for (const auto& [name, why] : unavailable()) std::printf("%-18s (not available: %s)\n", name.c_str(), why.c_str());
+  for (const auto& [name, why] : unavailable()) std::printf("%-*s (not available: %s)\n", width, name.c_str(), why.c_str());
   return 0;
 }
 

@@ -364,6 +364,18 @@ Sweep Sweep::read(const fs::path& file, const SweepContext& context, double budg
       if (!ids.insert(cell.id).second) throw Error(file.string() + ": two cells have the id " + cell.id + " (the grids overlap)");
       cell.options = fixed;
       cell.options.insert(cell.options.end(), chosen.begin(), chosen.end());
+      if (context.check_cell) {  // a method on a domain whose actions it does not support is refused now, not when run
+        std::string domain, method;  // no method: cosil train's default
+        for (const auto& [k, value] : cell.options) {
+          if (k == "domain") domain = value;
+          if (k == "method") method = value;
+        }
+        try {
+          context.check_cell(domain, method);
+        } catch (const Error& e) {
+          throw Error((where.count("method") ? where["method"] : file.string()) + ": cell " + cell.id + ": " + e.what());
+        }
+      }
       sweep.cells.push_back(std::move(cell));
       if (sweep.cells.size() > 1000000) throw Error(file.string() + ": the grids have more than 1,000,000 cells");
     }

@@ -36,6 +36,7 @@ namespace cosil::app {
 struct SweepContext {
   std::map<std::string, std::string> train_options;  // flag (with dashes) → help
   std::function<void(const std::string&)> check_domain, check_method;
+  std::function<void(const std::string& domain, const std::string& method)> check_cell;  // the method fits the domain
   std::filesystem::path program;
 };
 

@@ -62,9 +62,11 @@ method = ["cosil", "sac"]
 seed = [0, 1]
 [[grid]]
 domain = ["minigrid-memory"]
-method = ["td3"]
+method = ["dagger"]
+memory_hidden = [16]
 TOML
-# TD3 on a discrete domain: accepted by the sweep (both exist), refused by cosil train when the cell runs
+# an LSTM width the method table does not have: accepted by the sweep (an option of cosil train), refused by cosil
+# train when the cell runs
 out=$("$cosil" sweep "$dir/tiny.toml" --out "$dir/out" --slurm --cpus-per-task 1 --time 10:00) || fail "submission: $out"
 echo "$out"
 grep -q "5 cells to run as 3 array tasks of at most 2 cell(s) (the cluster's MaxArraySize (scontrol show config): 3)" <<< "$out" \
@@ -85,8 +87,8 @@ done
 for t in 0 1 2; do [ -s "$dir/out/logs/slurm-${job}_$t.out" ] || fail "no Slurm output of array task $t"; done
 status=$("$cosil" sweep "$dir/tiny.toml" --out "$dir/out" --status)
 grep -q "5 cells: 4 finished, 0 running, 0 started (will resume), 1 failed, 0 waiting" <<< "$status" || fail "--status: $status"
-grep -q "failed: minigrid-memory_td3" <<< "$status" || fail "--status does not name the failed cell: $status"
-grep -q "supports continuous actions only" "$dir/out/logs/minigrid-memory_td3.log" || fail "the failed cell's log"
+grep -q "failed: minigrid-memory_dagger_memory-hidden-16" <<< "$status" || fail "--status does not name the failed cell: $status"
+grep -q "the lstm of the method table is 128 wide" "$dir/out/logs/minigrid-memory_dagger_memory-hidden-16.log" || fail "the failed cell's log"
 ok "the array completed: 4 cells with every result file, the failing one reported failed by --status, with its log"
 # submitted again, only the unfinished cell goes (and fails again)
 out=$("$cosil" sweep "$dir/tiny.toml" --out "$dir/out" --slurm --cpus-per-task 1) || fail "second submission: $out"

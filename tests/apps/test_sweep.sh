@@ -75,7 +75,8 @@ for id in cosil_seed-0 cosil_seed-1 sac_seed-0 sac_seed-1; do
   cmp -s "$dir/a/$id/policy.cosil" "$dir/b/$id/policy.cosil" || fail "cell $id differs from the sweep never killed"
 done
 ok "a sweep killed by SIGKILL continues: the finished cell skipped, the unfinished one resumed, the same files"
-# a failing cell (TD3 on a discrete domain) is reported with its log; the others finish
+# a failing cell (an LSTM width the method table does not have: refused by cosil train when the cell runs) is
+# reported with its log; the others finish
 cat > "$dir/fails.toml" <<'TOML'
 [budget]
 env_steps = 300
@@ -86,12 +87,15 @@ updates_per_step = 0.02
 batch_episodes = 4
 eval_episodes = 1
 mlp_hidden = 32
-[grid]
-method = ["td3", "cosil"]
+[[grid]]
+method = ["dagger"]
+memory_hidden = [16]
+[[grid]]
+method = ["cosil"]
 TOML
 if "$cosil" sweep "$dir/fails.toml" --out "$dir/c" > "$dir/c.log" 2>&1; then fail "a sweep with a failing cell exits 0"; fi
-grep -q "FAILED td3" "$dir/c.log" || fail "the failed cell is not reported: $(cat "$dir/c.log")"
-grep -q "supports continuous actions only" "$dir/c.log" || fail "the failed cell's log is not shown"
+grep -q "FAILED dagger_memory-hidden-16" "$dir/c.log" || fail "the failed cell is not reported: $(cat "$dir/c.log")"
+grep -q "the lstm of the method table is 128 wide" "$dir/c.log" || fail "the failed cell's log is not shown"
 grep -q '"interrupted": false' "$dir/c/cosil/summary.json" || fail "the other cell did not finish"
 grep -q "1 failed" <<< "$("$cosil" sweep "$dir/fails.toml" --out "$dir/c" --status)" || fail "--status does not count the failure"
 ok "a failing cell is reported with its log, the others finish, --status counts it"
@@ -151,6 +155,8 @@ expect_refusal "bad.toml:2: colour: unknown key" $'name = "x"\ncolour = "blue"\n
 expect_refusal "bad.toml:3: fixed.lr_actor: not an option of cosil train" $'[fixed]\ndomain = "car-flag"\nlr_actor = [0.1]\n[grid]\nseed = [0]'
 expect_refusal "bad.toml:4: grid.method: --method = 'soc'" $'[fixed]\ndomain = "car-flag"\n[grid]\nmethod = ["soc"]'
 expect_refusal "bad.toml:2: grid.domain: --domain = 'mars'" $'[grid]\ndomain = ["mars"]'
+expect_refusal "bad.toml:4: grid.method: cell td3: --method = 'td3': supports continuous actions only, and minigrid-memory's are discrete" \
+  $'[fixed]\ndomain = "minigrid-memory"\n[grid]\nmethod = ["cosil", "td3"]'
 expect_refusal "bad.toml:4: grid.seed: an empty list makes an empty grid" $'[fixed]\ndomain = "car-flag"\n[grid]\nseed = []'
 expect_refusal "no [grid]" $'[fixed]\ndomain = "car-flag"'
 expect_refusal "bad.toml:2: budget.env_steps: must be an integer >= 1" $'[budget]\nenv_steps = "many"\n[fixed]\ndomain = "car-flag"\n[grid]\nseed = [0]'
@@ -163,7 +169,7 @@ expect_refusal "bad.toml:2: expected a value (a string, a number, true, false or
 expect_refusal "bad.toml:1: escapes" $'name = "a\\tb"\n[grid]\nseed = [0]'
 expect_refusal "bad.toml:2: a byte 195: sweep files are ASCII" $'[grid]\nseed = [0] # \xc3\xa9t\xc3\xa9'
 # the paper's experiments: each file expands; the cell counts of experiments/README.md
-declare -A cells=([main-car-flag]=32 [main-bumps-1d]=32 [main-bumps-2d]=32 [main-lunarlander-p]=32 [main-lunarlander-v]=32
+declare -A cells=([main-car-flag]=32 [main-bumps-1d]=28 [main-bumps-2d]=28 [main-lunarlander-p]=32 [main-lunarlander-v]=32
                   [main-minigrid-memory]=28 [minigrid-crossing]=12 [car-flag-alpha]=28 [car-flag-dbar]=28
                   [bumps-2d-penalty]=12 [on-policy-car-flag]=8 [on-policy-minigrid-memory]=8 [main-block-picking]=32
                   [block-picking-short]=8)

@@ -70,14 +70,18 @@ inline const MethodInfo& find_method(std::string_view name) {
   throw Error("--method = '" + std::string(name) + "': unknown method (available: " + method_names() + ")");
 }
 
+/// Refuses `info`'s method on an action space it does not support, naming both (`domain`: whose actions they are).
+inline void require_action_space(const MethodInfo& info, bool discrete, std::string_view domain = "this domain") {
+  if (discrete ? !info.discrete : !info.continuous)
+    throw Error("--method = '" + std::string(info.name) + "': supports " + (info.discrete ? "discrete" : "continuous") +
+                " actions only, and " + std::string(domain) + "'s are " + (discrete ? "discrete" : "continuous"));
+}
+
 /// Calls `f.template operator()<Agent>()` with the composed type of method `name` for this action space and
 /// memory; an error names the method when it does not support the action space.
 template <ActionSpace Space, memory::Memory M, class F>
 decltype(auto) with_method(std::string_view name, F&& f) {
-  const MethodInfo& info = find_method(name);
-  if (Space::is_discrete ? !info.discrete : !info.continuous)
-    throw Error("--method = '" + std::string(name) + "': supports " + (info.discrete ? "discrete" : "continuous") +
-                " actions only, and this domain's are " + (Space::is_discrete ? "discrete" : "continuous"));
+  require_action_space(find_method(name), Space::is_discrete);
   using D = imitation_divergence_t<Space>;
   if (name == "sac") return f.template operator()<Learner<Entropy, Space, M>>();
   if (name == "dagger") return f.template operator()<Dagger<D, Space, M>>();
