@@ -144,6 +144,43 @@ TEST_CASE("Policy::step allocates nothing after the first call", "[alloc][policy
   CHECK(std::isfinite(sum));
 }
 
+TEST_CASE("Policy::act_batch and a learner's act_batch allocate nothing after the first call", "[alloc][policy]") {
+  using Obs = cosil::ObservationSpace<float, 3>;
+  using Agent = cosil::Learner<cosil::SquaredDistance, cosil::Box<1>, cosil::memory::Lstm<128>>;
+  const auto path = std::filesystem::temp_directory_path() / "cosil_alloc_policy_batch.cosil";
+  Agent agent = Agent::for_observations<Obs>(cosil::LearnerConfig{}, 4);
+  agent.save_policy(path);
+  auto policy = cosil::Policy<cosil::Box<1>, cosil::memory::Lstm<128>>::load<Obs>(path);
+  std::filesystem::remove(path);
+  constexpr int K = 8;
+  std::vector<cosil::ActingState<float>> states(K);
+  std::vector<cosil::ActingState<float>*> pointers;
+  std::vector<Obs::Observation> obs(K, Obs::Observation{0.1f, -0.2f, 0.3f});
+  std::vector<const Obs::Observation*> observations;
+  std::vector<cosil::Rng> streams(K, cosil::Rng(5));
+  std::vector<cosil::Rng*> rngs;
+  for (int i = 0; i < K; ++i) {
+    states[static_cast<std::size_t>(i)] = policy.initial_state();
+    pointers.push_back(&states[static_cast<std::size_t>(i)]);
+    observations.push_back(&obs[static_cast<std::size_t>(i)]);
+    rngs.push_back(&streams[static_cast<std::size_t>(i)]);
+  }
+  std::vector<cosil::Box<1>::Action> actions;
+  policy.act_batch(pointers, observations, actions);  // sizes the workspaces
+  agent.act_batch(pointers, observations, /*deterministic=*/false, rngs, actions);
+  const long before = allocations.load();
+  float sum = 0;
+  for (int t = 0; t < 20; ++t) {
+    for (auto& o : obs) o[0] = static_cast<float>(t) / 20;
+    policy.act_batch(pointers, observations, actions);
+    sum += actions[0][0];
+    agent.act_batch(pointers, observations, /*deterministic=*/false, rngs, actions);
+    sum += actions[K - 1][0];
+  }
+  CHECK(allocations.load() - before == 0);
+  CHECK(std::isfinite(sum));
+}
+
 TEST_CASE("the counting allocator does count (so a zero above means something)", "[alloc]") {
   const long before = allocations.load();
   std::vector<int> v(100);
