@@ -120,16 +120,23 @@ TEST_CASE("TD3, DAgger and the Markovian updates allocate nothing after the firs
   CHECK(allocations_per_update<MarkovTd3, Obs, cosil::Box<1>>(1) == 0);
 }
 
-TEST_CASE("Policy::step allocates nothing after the first call", "[alloc][policy]") {
-  using Obs = cosil::ObservationSpace<float, 3>;
-  using Agent = cosil::Learner<cosil::SquaredDistance, cosil::Box<1>, cosil::memory::Lstm<128>>;
+namespace {
+using PolicyObs = cosil::ObservationSpace<float, 3>;
+using PolicyAgent = cosil::Learner<cosil::SquaredDistance, cosil::Box<1>, cosil::memory::Lstm<128>>;
+using DeployedPolicy = cosil::Policy<cosil::Box<1>, cosil::memory::Lstm<128>>;
+/// `agent`'s policy as deployment reads it: saved to policy.cosil and loaded back.
+DeployedPolicy deployed(const PolicyAgent& agent) {
   const auto path = std::filesystem::temp_directory_path() / "cosil_alloc_policy.cosil";
-  {
-    Agent agent = Agent::for_observations<Obs>(cosil::LearnerConfig{}, 3);
-    agent.save_policy(path);
-  }
-  auto policy = cosil::Policy<cosil::Box<1>, cosil::memory::Lstm<128>>::load<Obs>(path);
+  agent.save_policy(path);
+  auto policy = DeployedPolicy::load<PolicyObs>(path);
   std::filesystem::remove(path);
+  return policy;
+}
+}  // namespace
+
+TEST_CASE("Policy::step allocates nothing after the first call", "[alloc][policy]") {
+  using Obs = PolicyObs;
+  auto policy = deployed(PolicyAgent::for_observations<Obs>(cosil::LearnerConfig{}, 3));
   Obs::Observation o{0.1f, -0.2f, 0.3f};
   policy.step(o);  // sizes the workspaces
   policy.reset();
@@ -145,13 +152,9 @@ TEST_CASE("Policy::step allocates nothing after the first call", "[alloc][policy
 }
 
 TEST_CASE("Policy::act_batch and a learner's act_batch allocate nothing after the first call", "[alloc][policy]") {
-  using Obs = cosil::ObservationSpace<float, 3>;
-  using Agent = cosil::Learner<cosil::SquaredDistance, cosil::Box<1>, cosil::memory::Lstm<128>>;
-  const auto path = std::filesystem::temp_directory_path() / "cosil_alloc_policy_batch.cosil";
-  Agent agent = Agent::for_observations<Obs>(cosil::LearnerConfig{}, 4);
-  agent.save_policy(path);
-  auto policy = cosil::Policy<cosil::Box<1>, cosil::memory::Lstm<128>>::load<Obs>(path);
-  std::filesystem::remove(path);
+  using Obs = PolicyObs;
+  PolicyAgent agent = PolicyAgent::for_observations<Obs>(cosil::LearnerConfig{}, 4);
+  auto policy = deployed(agent);
   constexpr int K = 8;
   std::vector<cosil::ActingState<float>> states(K);
   std::vector<cosil::ActingState<float>*> pointers;
