@@ -28,7 +28,9 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   const int B = opt.integer("batch", 1, 4096);
   const int T = opt.str("T") == "case" ? c.T : opt.integer("T", 1, 100000);
   const std::string lengths = opt.choice("lengths", {"full", "mix"});
+  const std::string conv = opt.choice("conv", {"implicit", "packed"});
   nn::set_num_threads(threads);
+  nn::set_implicit_convolutions(conv == "implicit");  // the convolutions' products (cosil/nn/conv_kernels.hpp)
   LearnerConfig cfg;
   cfg.gamma = c.gamma;
   cfg.actor_lr = cfg.critic_lr = c.lr;
@@ -88,7 +90,7 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   JsonLine j;
   j.field("bench", "update").field("case", name).field("method", opt.str("method"))
       .field("memory", Memory::name).field("threads", threads).field("T", T).field("B", B).field("lengths", lengths)
-      .field("mean_valid_length", valid / iters).field("warmup", warmup).field("iters", iters)
+      .field("conv", conv).field("mean_valid_length", valid / iters).field("warmup", warmup).field("iters", iters)
       .field("ms_per_update", 1e3 * med).field("ms_min", 1e3 * *std::min_element(times.begin(), times.end()))
       .field("ms_max", 1e3 * *std::max_element(times.begin(), times.end())).field("gemm_flops_per_update", flops)
       .field("gemm_gflops_per_s", flops / med / 1e9).field("other_load", other_load(c0, c1, wall))
@@ -121,7 +123,7 @@ int dispatch(const Options& opt) {
 int update_main(int argc, char** argv) {
   const Options opt(argc, argv, 2,
                     {{"case", "car-flag"}, {"method", "cosil"}, {"memory", "lstm"}, {"lengths", "full"}, {"threads", "1"},
-                     {"batch", "32"}, {"T", "case"}, {"warmup", "3"}, {"iters", "20"}, {"seed", "0"}});
+                     {"batch", "32"}, {"T", "case"}, {"conv", "implicit"}, {"warmup", "3"}, {"iters", "20"}, {"seed", "0"}});
   if (opt.help()) {
     std::printf("cosil-bench update: one full update of a method of the method table (--method %s; cosil and sac vs\n"
                 "torch_cosil_update.py, td3 and dagger vs bench/torch_method_update.py)\n%s",

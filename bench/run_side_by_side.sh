@@ -4,6 +4,8 @@
 #   bench/run_side_by_side.sh            every table of docs/performance.md
 #   bench/run_side_by_side.sh methods    only the TD3 / DAgger rows, with the COSIL Car-Flag rows as this session's baseline
 #   bench/run_side_by_side.sh hybrids    only the BC+SAC / BC2SAC / ADV-Off rows, with SAC and COSIL as the baseline
+#   bench/run_side_by_side.sh pixels     the convolutional cases (Block-Picking, Minigrid-Memory) with the convolutions'
+#                                        two product paths (--conv packed | implicit) beside PyTorch, two rounds
 #   bench/run_side_by_side.sh advisor    ADV-Off against BC+SAC (the same update without the auxiliary head), six
 #                                        alternations of 20 updates each, Bumps-1D and Car-Flag, full length, 1 thread
 cd "$(dirname "$0")/.."
@@ -39,6 +41,19 @@ advisor() {  # what the auxiliary head costs: the two methods alternate, so that
     $B update --method $m --case $case --lengths full --threads 1 --warmup 3 --iters 20
   done; done; done
 }
+pixels() {  # cosil/nn/conv_kernels.hpp against the packed path it replaces, alternated with PyTorch
+  for round in 1 2; do for len in full mix; do for th in 1 2; do
+    for conv in packed implicit; do
+      $B update --case block-picking --conv $conv --batch 32 --lengths $len --threads $th --warmup 1 --iters 3
+    done
+    /usr/bin/python3 $T/torch_cosil_update.py --case block-picking --batch 32 --lengths $len --threads $th --warmup 1 --iters 3 --json
+    for conv in packed implicit; do
+      $B update --case minigrid-memory --conv $conv --lengths $len --threads $th --warmup 3 --iters 10
+    done
+    /usr/bin/python3 $T/torch_cosil_update.py --case minigrid-memory --lengths $len --threads $th --warmup 3 --iters 10 --json
+  done; done; done
+}
+if [ "${1:-all}" = pixels ]; then pixels; exit 0; fi
 if [ "${1:-all}" = advisor ]; then advisor; exit 0; fi
 if [ "${1:-all}" = methods ]; then methods; exit 0; fi
 if [ "${1:-all}" = hybrids ]; then hybrids; exit 0; fi

@@ -197,6 +197,99 @@ TEST_CASE("Conv2d on selected input columns reads them in place: the results of 
   CHECK_THROWS_WITH(conv.forward(X, b, true, bad), Catch::Contains("Conv2d input column = 5"));
 }
 
+namespace {
+/// Restores the process setting when a test that changes it ends, passed or not.
+struct ImplicitConvolutions {
+  explicit ImplicitConvolutions(bool on) { set_implicit_convolutions(on); }
+  ~ImplicitConvolutions() { set_implicit_convolutions(true); }
+};
+
+struct ConvResults {
+  M y, dx, dw, db;
+};
+
+/// One forward (with the fused ReLU) and backward of `conv` on X against the loss Σ C ⊙ output.
+ConvResults run_conv(Conv2d<double>& conv, const M& X, const M& C) {
+  ConvWorkspace<double> ws;
+  conv.forward(X, ws, /*relu=*/true);
+  ConvResults r;
+  r.y = conv.output(ws);
+  r.dx.resize(X.rows(), X.cols());
+  MutRef<double> dx = r.dx;
+  conv.weight().grad.setZero();
+  conv.bias().grad.setZero();
+  M scratch = C;
+  conv.backward_through_relu(ws, scratch, &dx);
+  r.dw = conv.weight().grad;
+  r.db = conv.bias().grad;
+  return r;
+}
+
+/// The implicit kernels against central differences, and the packed path within rounding of them.
+void check_implicit_against_packed(Conv2d<double>& conv, Index n, Rng& rng) {
+  init_pytorch_default(conv, rng);
+  M X = random_matrix(conv.input_shape().size(), n, rng);
+  const M C = random_matrix(conv.output_shape().size(), n, rng);
+  const ConvResults implicit = run_conv(conv, X, C);
+  CHECK((implicit.y.array() == 0).count() > 0);  // both sides of the ReLU are exercised
+  CHECK((implicit.y.array() > 0).count() > 0);
+  ConvWorkspace<double> ws;
+  auto loss = [&] {
+    conv.forward(X, ws, true);
+    return (conv.output(ws).array() * C.array()).sum();
+  };
+  CHECK(relative_error(implicit.dx, numerical_gradient<double>(X, loss)) <= tolerance);
+  check_parameters(conv, loss, [&] {
+    loss();
+    M scratch = C;
+    conv.backward_through_relu(ws, scratch, nullptr);
+  });
+  ImplicitConvolutions packed(false);
+  const ConvResults reference = run_conv(conv, X, C);
+  CHECK(relative_error(implicit.y, reference.y) <= 1e-13);
+  CHECK(relative_error(implicit.dx, reference.dx) <= 1e-13);
+  CHECK(relative_error(implicit.dw, reference.dw) <= 1e-13);
+  CHECK(relative_error(implicit.db, reference.db) <= 1e-13);
+}
+}  // namespace
+
+TEST_CASE("Conv2d on the implicit-GEMM kernels: finite differences, and the packed path's results", "[nn][gradcheck]") {
+  Rng rng(11);
+  SECTION("runs of whole packets (16 = 2 · 8 channels): forward, dW and dX implicit; short tiles at the ends") {
+    Conv2d<double> conv({9, 8, 8}, 16, 2, 1);  // 8 × 7 = 56 positions per sample, 3 samples: tiles cross samples
+    REQUIRE(conv.implicit_products());
+    REQUIRE(conv.implicit_input_gradient());
+    check_implicit_against_packed(conv, 3, rng);
+  }
+  SECTION("runs of 15 values: dW's single-row tiles at each run's end, dX on packed patches") {
+    Conv2d<double> conv({7, 9, 5}, 16, 3, 2);
+    REQUIRE(conv.implicit_products());
+    REQUIRE_FALSE(conv.implicit_input_gradient());
+    check_implicit_against_packed(conv, 2, rng);
+  }
+  SECTION("3 output channels, not a whole packet: the packed path") {
+    Conv2d<double> conv({7, 6, 4}, 3, 3, 1);
+    REQUIRE_FALSE(conv.implicit_products());
+    check_implicit_against_packed(conv, 2, rng);
+  }
+}
+
+TEST_CASE("Conv2d's implicit kernels on two threads: the one-thread results (Block-Picking's third layer)", "[nn]") {
+  Rng rng(12);
+  Conv2d<double> conv({9, 9, 32}, 64, 3, 1);
+  init_pytorch_default(conv, rng);
+  REQUIRE(conv.implicit_products());
+  const M X = random_matrix(conv.input_shape().size(), 24, rng), C = random_matrix(conv.output_shape().size(), 24, rng);
+  const ConvResults one = run_conv(conv, X, C);
+  set_num_threads(2);
+  const ConvResults two = run_conv(conv, X, C);
+  set_num_threads(1);
+  CHECK(two.y == one.y);    // each column is one thread's, in the same order
+  CHECK(two.dx == one.dx);  // each sample's dX too
+  CHECK(relative_error(two.dw, one.dw) <= 1e-13);  // the threads' partial sums, added in a fixed order
+  CHECK(relative_error(two.db, one.db) <= 1e-13);
+}
+
 TEST_CASE("the Minigrid encoder: finite differences for every parameter", "[nn][gradcheck]") {
   Rng rng(4);
   auto enc = ConvEncoder<double>::minigrid();

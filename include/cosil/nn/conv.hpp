@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "cosil/nn/activation.hpp"
+#include "cosil/nn/conv_kernels.hpp"
 #include "cosil/nn/gemm.hpp"
 #include "cosil/nn/parallel.hpp"
 #include "cosil/nn/types.hpp"
@@ -38,8 +39,10 @@ struct ConvWorkspace {
   Matrix<S> output;  // (positions·OC × N): HWC images, one per column
   const S* input = nullptr;  // the last forward's input (read again by backward: it must stay unchanged)
   Matrix<S> weight;          // the weight with its columns in the products' patch order (W'), from the forward
+  Matrix<S> weight_t;        // W'ᵀ (C·k·k × out_channels), for the implicit dX kernel
   PackedLhs<S> packed_weight;  // W' (forward) or W'ᵀ (backward's dX), packed once and read by every thread
   Index input_stride = 0, columns = 0;
+  int channel_tile = 0;  // the forward's implicit-kernel channel tile (packets), 0: it ran on packed patches
   bool relu = false;  // the forward applied the ReLU (backward_through_relu undoes it)
   std::vector<int> sample_columns;  // the input column of each sample, when the forward read selected columns
   /// per thread: a block of patches in the kernel's packed format, the block's packed output gradient (for dW), a
@@ -82,6 +85,8 @@ class Conv2d {
         run_start_[static_cast<std::size_t>(oh * output_.width + ow)] = static_cast<int>((oh * stride * input.width + ow * stride) * input.channels);
     run_length_ = kernel * input.channels;
     row_stride_ = input.width * input.channels;
+    channel_tile_ = conv_kernels::channel_tile<S>(out_channels);
+    input_gradient_fits_ = channel_tile_ > 0 && run_length_ % conv_kernels::packet_size<S> == 0;
   }
 
   ImageShape input_shape() const { return input_; }
@@ -116,13 +121,17 @@ class Conv2d {
     ws.input = X.data();
     ws.input_stride = X.outerStride();
     ws.relu = relu;
+    ws.channel_tile = implicit_convolutions() ? channel_tile_ : 0;
     S* Y = ws.output.data();  // (oc × n·positions), column-major
     permute_weight(ws);
-    ws.packed_weight.pack(ws.weight, false);
     const int parts = work_parts(ws, n);
     auto part = [&](int p) {
       auto& w = ws.parts[static_cast<std::size_t>(p)];
       const Index s0 = split_begin(n, parts, p), s1 = split_begin(n, parts, p + 1);
+      if (ws.channel_tile > 0) {
+        forward_implicit(ws, s0 * positions, s1 * positions, Y, relu);
+        return;
+      }
       for (Index c0 = s0 * positions; c0 < s1 * positions; c0 += block_columns) {
         const Index cols = std::min(block_columns, s1 * positions - c0);
         Eigen::Map<Matrix<S>> y(Y + c0 * oc, oc, cols);
@@ -132,8 +141,15 @@ class Conv2d {
         if (relu) y = y.cwiseMax(S(0));
       }
     };
+    if (ws.channel_tile == 0) ws.packed_weight.pack(ws.weight, false);
     thread_pool().run(parts, part);
   }
+
+  /// Whether the products can run on the implicit-GEMM kernels (cosil/nn/conv_kernels.hpp) rather than on
+  /// Eigen's kernel with packed patches: the forward and dW when out_channels is a whole number of packets, dX
+  /// when the runs (kernel · in_channels) are too. They do while implicit_convolutions() is true (the default).
+  bool implicit_products() const { return channel_tile_ > 0; }
+  bool implicit_input_gradient() const { return input_gradient_fits_; }
 
   auto output(ConvWorkspace<S>& ws) const { return ws.output.leftCols(ws.columns); }
 
@@ -167,9 +183,12 @@ class Conv2d {
   /// thread zeroes its own samples' dX just before their col2im (in cache).
   void backward_blocks(ConvWorkspace<S>& ws, const S* dY, S* masked, MutRef<S>* dX, bool parameter_gradients) {
     const Index n = ws.columns, positions = output_.height * output_.width, oc = output_.channels, ckk = weight_.value.cols();
+    const int tile = ws.channel_tile;  // the forward's choice, so a forward and its backward always agree
+    const bool dx_implicit = tile > 0 && input_gradient_fits_;
     if (dX != nullptr) {
       require_shape(*dX, input_.size(), n, "Conv2d input gradient");
-      ws.packed_weight.pack(ws.weight, true);  // W'ᵀ (ckk × oc): the forward's permuted weight, unchanged since
+      if (dx_implicit) ws.weight_t = ws.weight.transpose();  // W'ᵀ (ckk × oc), the forward's W'
+      else ws.packed_weight.pack(ws.weight, true);  // W'ᵀ packed: the forward's permuted weight, unchanged since
     }
     const S* Y = ws.output.data();
     const bool mask = masked != nullptr;
@@ -185,11 +204,17 @@ class Conv2d {
       if (parameter_gradients) {
         w.dweight.setZero(oc, ckk);
         w.dbias.setZero(oc, 1);
-        for (Index c0 = s0 * positions; c0 < s1 * positions; c0 += block_columns) {
-          const Index cols = std::min(block_columns, s1 * positions - c0);
+        // the implicit kernel's blocks hold ≈ 16 KB of dY, which every tile of patch rows reads again (in L1)
+        const Index block = tile > 0 ? std::clamp<Index>(static_cast<Index>(16384 / sizeof(S)) / oc, 16, block_columns) : block_columns;
+        for (Index c0 = s0 * positions; c0 < s1 * positions; c0 += block) {
+          const Index cols = std::min(block, s1 * positions - c0);
           if (mask) apply_mask(c0, cols);
           const Eigen::Map<const Matrix<S>> dy(dY + c0 * oc, oc, cols);
           w.dbias.col(0) += dy.rowwise().sum();
+          if (tile > 0) {
+            weight_gradient_implicit(ws, dY, c0, cols, w.dweight.data());
+            continue;
+          }
           // dW += dY_block · P_blockᵀ: the block's dY is the packed left operand, Pᵀ (cols × ckk) the right one
           w.lhs.pack(dy, false);
           pack_patches_transposed(ws, c0, cols, w.panels);
@@ -200,6 +225,11 @@ class Conv2d {
         for (Index s = s0; s < s1; ++s) {  // col2im per sample, run by run: the transpose of the packing
           S* dx = dX->data() + s * dX->outerStride();
           std::fill(dx, dx + input_.size(), S(0));
+          if (dx_implicit) {
+            if (mask && !parameter_gradients) apply_mask(s * positions, positions);
+            input_gradient_implicit(ws, dY + s * positions * oc, dx);
+            continue;
+          }
           for (Index q0 = 0; q0 < positions; q0 += block_columns) {
             const Index cols = std::min(block_columns, positions - q0);
             if (mask && !parameter_gradients) apply_mask(s * positions + q0, cols);
@@ -223,6 +253,94 @@ class Conv2d {
         for (Index q = 0; q < ckk; ++q) weight_.grad.col(order_[static_cast<std::size_t>(q)]) += part_grad.dweight.col(q);
         bias_.grad += part_grad.dbias;
       }
+  }
+  /// Y's columns [c0, c1) by the implicit forward kernel, dispatched on the channel tile.
+  void forward_implicit(const ConvWorkspace<S>& ws, Index c0, Index c1, S* Y, bool relu) const {
+    switch (ws.channel_tile) {
+      case 4: forward_implicit<4>(ws, c0, c1, Y, relu); break;
+      case 2: forward_implicit<2>(ws, c0, c1, Y, relu); break;
+      default: forward_implicit<1>(ws, c0, c1, Y, relu); break;
+    }
+  }
+  template <int OCP>
+  void forward_implicit(const ConvWorkspace<S>& ws, Index c0, Index c1, S* Y, bool relu) const {
+    constexpr int np = conv_kernels::forward_columns(OCP);
+    const Index oc = output_.channels, tile = OCP * conv_kernels::packet_size<S>;
+    COSIL_COUNT_MADDS(oc, c1 - c0, weight_.value.cols());
+    const S* x[np];
+    S* y[np];
+    for (Index c = c0; c < c1; c += np) {
+      const int valid = static_cast<int>(std::min<Index>(np, c1 - c));
+      for (int j = 0; j < np; ++j) x[j] = patch(ws, c + std::min(j, valid - 1));  // a short tile repeats its last
+      for (Index o = 0; o < oc; o += tile) {
+        for (int j = 0; j < np; ++j) y[j] = Y + (c + std::min(j, valid - 1)) * oc + o;
+        conv_kernels::forward_tile<S, OCP, np>(ws.weight.data() + o, bias_.value.data() + o, oc, kernel_, run_length_,
+                                               row_stride_, x, valid, y, relu);
+      }
+    }
+  }
+  /// dW' (oc × ckk, column-major) += dY_block·P_blockᵀ for the block's columns [c0, c0 + cols) (≤ block_columns).
+  void weight_gradient_implicit(const ConvWorkspace<S>& ws, const S* dY, Index c0, Index cols, S* dw) const {
+    switch (ws.channel_tile) {
+      case 4: weight_gradient_implicit<4>(ws, dY, c0, cols, dw); break;
+      case 2: weight_gradient_implicit<2>(ws, dY, c0, cols, dw); break;
+      default: weight_gradient_implicit<1>(ws, dY, c0, cols, dw); break;
+    }
+  }
+  template <int OCP>
+  void weight_gradient_implicit(const ConvWorkspace<S>& ws, const S* dY, Index c0, Index cols, S* dw) const {
+    constexpr int nq = conv_kernels::gradient_rows(OCP);
+    const Index oc = output_.channels, L = run_length_, tile = OCP * conv_kernels::packet_size<S>;
+    COSIL_COUNT_MADDS(oc, cols, weight_.value.cols());
+    const S* x[block_columns];
+    for (Index j = 0; j < cols; ++j) x[j] = patch(ws, c0 + j);
+    const S* dy = dY + c0 * oc;
+    for (Index o = 0; o < oc; o += tile)
+      for (Index i = 0; i < kernel_; ++i)
+        for (Index r = 0; r < L;) {  // tiles of nq consecutive rows of run i, then single rows to its end
+          S* dwq = dw + (i * L + r) * oc + o;
+          if (r + nq <= L) {
+            conv_kernels::weight_gradient_tile<S, OCP, nq>(dy + o, oc, x, i * row_stride_ + r, cols, dwq);
+            r += nq;
+          } else {
+            conv_kernels::weight_gradient_tile<S, OCP, 1>(dy + o, oc, x, i * row_stride_ + r, cols, dwq);
+            r += 1;
+          }
+        }
+  }
+  /// One sample's input gradient dx (zeroed) += col2im(W'ᵀ·dY) by the implicit kernel; dy: its oc × positions.
+  void input_gradient_implicit(const ConvWorkspace<S>& ws, const S* dy, S* dx) const {
+    constexpr int np = conv_kernels::input_gradient_columns, ps = conv_kernels::packet_size<S>;
+    const Index oc = output_.channels, ckk = weight_.value.cols(), L = run_length_,
+                positions = output_.height * output_.width;
+    COSIL_COUNT_MADDS(ckk, positions, oc);
+    const S* d[np];
+    S* x[np];
+    Index start[np];
+    for (Index c = 0; c < positions; c += np) {
+      const int valid = static_cast<int>(std::min<Index>(np, positions - c));
+      for (int j = 0; j < np; ++j) {
+        const Index cj = c + std::min(j, valid - 1);
+        d[j] = dy + cj * oc;
+        start[j] = run_start_[static_cast<std::size_t>(cj)];
+      }
+      for (Index i = 0; i < kernel_; ++i)
+        for (Index r = 0; r < L;) {  // chunks of 4, 2 or 1 packets of run i
+          for (int j = 0; j < np; ++j) x[j] = dx + start[j] + i * row_stride_ + r;
+          const S* wt = ws.weight_t.data() + i * L + r;
+          const Index left = (L - r) / ps;
+          if (conv_kernels::max_tile_packets >= 4 && left >= 4) {
+            conv_kernels::input_gradient_tile<S, std::min(4, conv_kernels::max_tile_packets), np>(wt, ckk, oc, d, valid, x);
+            r += std::min(4, conv_kernels::max_tile_packets) * ps;
+          } else if (left >= 2) {
+            conv_kernels::input_gradient_tile<S, 2, np>(wt, ckk, oc, d, valid, x);
+            r += 2 * ps;
+          } else {
+            conv_kernels::input_gradient_tile<S, 1, np>(wt, ckk, oc, d, valid, x);
+            r += ps;
+          }
+        }
+    }
   }
   /// The number of threads sharing the samples (each takes a contiguous range), and their workspaces.
   int work_parts(ConvWorkspace<S>& ws, Index n) const {
@@ -308,6 +426,8 @@ class Conv2d {
   std::vector<int> order_;      // internal patch row → PyTorch weight column
   std::vector<int> run_start_;  // per output position: the input offset of its patch's first run
   Index run_length_ = 0, row_stride_ = 0;
+  int channel_tile_ = 0;                  // packets of output channels per implicit-kernel tile; 0: the packed path
+  bool input_gradient_fits_ = false;  // dX can run on the implicit kernel (the runs are whole packets)
 };
 
 template <class S>
