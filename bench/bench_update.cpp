@@ -90,7 +90,9 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   JsonLine j;
   j.field("bench", "update").field("case", name).field("method", opt.str("method"))
       .field("memory", Memory::name).field("threads", threads).field("T", T).field("B", B).field("lengths", lengths)
-      .field("conv", conv).field("mean_valid_length", valid / iters).field("warmup", warmup).field("iters", iters)
+      .field("conv", conv)
+      .field("conv_isa", conv == "implicit" ? nn::conv_kernels::isa_name(nn::conv_kernels::selected_isa<float>()) : "eigen-gebp")
+      .field("mean_valid_length", valid / iters).field("warmup", warmup).field("iters", iters)
       .field("ms_per_update", 1e3 * med).field("ms_min", 1e3 * *std::min_element(times.begin(), times.end()))
       .field("ms_max", 1e3 * *std::max_element(times.begin(), times.end())).field("gemm_flops_per_update", flops)
       .field("gemm_gflops_per_s", flops / med / 1e9).field("other_load", other_load(c0, c1, wall))

@@ -2,6 +2,7 @@
 // relative error ≤ 1e-6 (issue #3). The loss is L = Σ C ⊙ output for a fixed random C.
 #include <catch2/catch.hpp>
 
+#include <tuple>
 #include <vector>
 
 #include "cosil/core/rng.hpp"
@@ -271,6 +272,38 @@ TEST_CASE("Conv2d on the implicit-GEMM kernels: finite differences, and the pack
     Conv2d<double> conv({7, 6, 4}, 3, 3, 1);
     REQUIRE_FALSE(conv.implicit_products());
     check_implicit_against_packed(conv, 2, rng);
+  }
+}
+
+TEST_CASE("Conv2d in float on this CPU's kernel set: the packed path's results on Block-Picking's layers", "[nn]") {
+  using F = Matrix<float>;
+  Rng rng(13);
+  INFO("kernel set: " << conv_kernels::isa_name(conv_kernels::selected_isa<float>()));
+  for (const auto& [shape, oc, k, stride] : {std::tuple{ImageShape{84, 84, 3}, Index{32}, Index{8}, Index{4}},
+                                             std::tuple{ImageShape{20, 20, 32}, Index{64}, Index{4}, Index{2}},
+                                             std::tuple{ImageShape{9, 9, 64}, Index{64}, Index{3}, Index{1}}}) {
+    Conv2d<float> conv(shape, oc, k, stride);
+    init_pytorch_default(conv, rng);
+    REQUIRE(conv.implicit_products());
+    const F X = random_matrix(shape.size(), 5, rng).cast<float>(), C = random_matrix(conv.output_shape().size(), 5, rng).cast<float>();
+    auto run = [&] {
+      ConvWorkspace<float> ws;
+      conv.forward(X, ws, true);
+      F y = conv.output(ws), dx(X.rows(), X.cols()), scratch = C;
+      MutRef<float> dxr = dx;
+      conv.weight().grad.setZero();
+      conv.bias().grad.setZero();
+      conv.backward_through_relu(ws, scratch, &dxr);
+      return std::tuple{y, dx, F(conv.weight().grad), F(conv.bias().grad)};
+    };
+    const auto [y, dx, dw, db] = run();
+    ImplicitConvolutions packed(false);
+    const auto [y0, dx0, dw0, db0] = run();
+    INFO("layer " << shape.height << "x" << shape.width << "x" << shape.channels << " -> " << oc);
+    CHECK(relative_error(M(y.cast<double>()), M(y0.cast<double>())) <= 1e-5);
+    CHECK(relative_error(M(dx.cast<double>()), M(dx0.cast<double>())) <= 1e-5);
+    CHECK(relative_error(M(dw.cast<double>()), M(dw0.cast<double>())) <= 1e-5);
+    CHECK(relative_error(M(db.cast<double>()), M(db0.cast<double>())) <= 1e-5);
   }
 }
 

@@ -85,8 +85,23 @@ class Conv2d {
         run_start_[static_cast<std::size_t>(oh * output_.width + ow)] = static_cast<int>((oh * stride * input.width + ow * stride) * input.channels);
     run_length_ = kernel * input.channels;
     row_stride_ = input.width * input.channels;
-    channel_tile_ = conv_kernels::channel_tile<S>(out_channels);
-    input_gradient_fits_ = channel_tile_ > 0 && run_length_ % conv_kernels::packet_size<S> == 0;
+    // the widest kernel set the CPU has (conv_kernels::selected_isa); the build's own vectors where that set's
+    // are too wide for this layer's channels
+    isa_ = conv_kernels::selected_isa<S>();
+    int vector_size = 1;
+    auto tile_for = [&](conv_kernels::Isa isa) {
+      return conv_kernels::with_kernels(isa, [&]<class K>(K) {
+        if constexpr (K::template supports<S>) {
+          vector_size = K::template ShapeFor<S>::vector_size;
+          return K::template ShapeFor<S>::channel_tile(out_channels);
+        } else {
+          return 0;
+        }
+      });
+    };
+    channel_tile_ = tile_for(isa_);
+    if (channel_tile_ == 0 && isa_ != conv_kernels::Isa::portable) channel_tile_ = tile_for(isa_ = conv_kernels::Isa::portable);
+    input_gradient_fits_ = channel_tile_ > 0 && run_length_ % vector_size == 0;
   }
 
   ImageShape input_shape() const { return input_; }
@@ -150,6 +165,8 @@ class Conv2d {
   /// when the runs (kernel · in_channels) are too. They do while implicit_convolutions() is true (the default).
   bool implicit_products() const { return channel_tile_ > 0; }
   bool implicit_input_gradient() const { return input_gradient_fits_; }
+  /// The kernel set the implicit products run on (conv_kernels::selected_isa, or the portable one).
+  conv_kernels::Isa kernel_isa() const { return isa_; }
 
   auto output(ConvWorkspace<S>& ws) const { return ws.output.leftCols(ws.columns); }
 
@@ -254,18 +271,21 @@ class Conv2d {
         bias_.grad += part_grad.dbias;
       }
   }
-  /// Y's columns [c0, c1) by the implicit forward kernel, dispatched on the channel tile.
+  /// Y's columns [c0, c1) by the implicit forward kernel of the layer's kernel set and channel tile.
   void forward_implicit(const ConvWorkspace<S>& ws, Index c0, Index c1, S* Y, bool relu) const {
-    switch (ws.channel_tile) {
-      case 4: forward_implicit<4>(ws, c0, c1, Y, relu); break;
-      case 2: forward_implicit<2>(ws, c0, c1, Y, relu); break;
-      default: forward_implicit<1>(ws, c0, c1, Y, relu); break;
-    }
+    conv_kernels::with_kernels(isa_, [&]<class K>(K) {
+      if constexpr (K::template supports<S>) {
+        if (ws.channel_tile == 4) forward_implicit<K, 4>(ws, c0, c1, Y, relu);
+        else if (ws.channel_tile == 2) forward_implicit<K, 2>(ws, c0, c1, Y, relu);
+        else forward_implicit<K, 1>(ws, c0, c1, Y, relu);
+      }
+    });
   }
-  template <int OCP>
+  template <class K, int OCP>
   void forward_implicit(const ConvWorkspace<S>& ws, Index c0, Index c1, S* Y, bool relu) const {
-    constexpr int np = conv_kernels::forward_columns(OCP);
-    const Index oc = output_.channels, tile = OCP * conv_kernels::packet_size<S>;
+    using Shape = typename K::template ShapeFor<S>;
+    constexpr int np = Shape::forward_columns(OCP);
+    const Index oc = output_.channels, tile = OCP * Shape::vector_size;
     COSIL_COUNT_MADDS(oc, c1 - c0, weight_.value.cols());
     const S* x[np];
     S* y[np];
@@ -274,23 +294,26 @@ class Conv2d {
       for (int j = 0; j < np; ++j) x[j] = patch(ws, c + std::min(j, valid - 1));  // a short tile repeats its last
       for (Index o = 0; o < oc; o += tile) {
         for (int j = 0; j < np; ++j) y[j] = Y + (c + std::min(j, valid - 1)) * oc + o;
-        conv_kernels::forward_tile<S, OCP, np>(ws.weight.data() + o, bias_.value.data() + o, oc, kernel_, run_length_,
-                                               row_stride_, x, valid, y, relu);
+        K::template forward_tile<S, OCP, np>(ws.weight.data() + o, bias_.value.data() + o, oc, kernel_, run_length_,
+                                             row_stride_, x, valid, y, relu);
       }
     }
   }
   /// dW' (oc × ckk, column-major) += dY_block·P_blockᵀ for the block's columns [c0, c0 + cols) (≤ block_columns).
   void weight_gradient_implicit(const ConvWorkspace<S>& ws, const S* dY, Index c0, Index cols, S* dw) const {
-    switch (ws.channel_tile) {
-      case 4: weight_gradient_implicit<4>(ws, dY, c0, cols, dw); break;
-      case 2: weight_gradient_implicit<2>(ws, dY, c0, cols, dw); break;
-      default: weight_gradient_implicit<1>(ws, dY, c0, cols, dw); break;
-    }
+    conv_kernels::with_kernels(isa_, [&]<class K>(K) {
+      if constexpr (K::template supports<S>) {
+        if (ws.channel_tile == 4) weight_gradient_implicit<K, 4>(ws, dY, c0, cols, dw);
+        else if (ws.channel_tile == 2) weight_gradient_implicit<K, 2>(ws, dY, c0, cols, dw);
+        else weight_gradient_implicit<K, 1>(ws, dY, c0, cols, dw);
+      }
+    });
   }
-  template <int OCP>
+  template <class K, int OCP>
   void weight_gradient_implicit(const ConvWorkspace<S>& ws, const S* dY, Index c0, Index cols, S* dw) const {
-    constexpr int nq = conv_kernels::gradient_rows(OCP);
-    const Index oc = output_.channels, L = run_length_, tile = OCP * conv_kernels::packet_size<S>;
+    using Shape = typename K::template ShapeFor<S>;
+    constexpr int nq = Shape::gradient_rows(OCP);
+    const Index oc = output_.channels, L = run_length_, tile = OCP * Shape::vector_size;
     COSIL_COUNT_MADDS(oc, cols, weight_.value.cols());
     const S* x[block_columns];
     for (Index j = 0; j < cols; ++j) x[j] = patch(ws, c0 + j);
@@ -300,17 +323,24 @@ class Conv2d {
         for (Index r = 0; r < L;) {  // tiles of nq consecutive rows of run i, then single rows to its end
           S* dwq = dw + (i * L + r) * oc + o;
           if (r + nq <= L) {
-            conv_kernels::weight_gradient_tile<S, OCP, nq>(dy + o, oc, x, i * row_stride_ + r, cols, dwq);
+            K::template weight_gradient_tile<S, OCP, nq>(dy + o, oc, x, i * row_stride_ + r, cols, dwq);
             r += nq;
           } else {
-            conv_kernels::weight_gradient_tile<S, OCP, 1>(dy + o, oc, x, i * row_stride_ + r, cols, dwq);
+            K::template weight_gradient_tile<S, OCP, 1>(dy + o, oc, x, i * row_stride_ + r, cols, dwq);
             r += 1;
           }
         }
   }
   /// One sample's input gradient dx (zeroed) += col2im(W'ᵀ·dY) by the implicit kernel; dy: its oc × positions.
   void input_gradient_implicit(const ConvWorkspace<S>& ws, const S* dy, S* dx) const {
-    constexpr int np = conv_kernels::input_gradient_columns, ps = conv_kernels::packet_size<S>;
+    conv_kernels::with_kernels(isa_, [&]<class K>(K) {
+      if constexpr (K::template supports<S>) input_gradient_implicit<K>(ws, dy, dx);
+    });
+  }
+  template <class K>
+  void input_gradient_implicit(const ConvWorkspace<S>& ws, const S* dy, S* dx) const {
+    using Shape = typename K::template ShapeFor<S>;
+    constexpr int np = Shape::input_gradient_columns, vs = Shape::vector_size;
     const Index oc = output_.channels, ckk = weight_.value.cols(), L = run_length_,
                 positions = output_.height * output_.width;
     COSIL_COUNT_MADDS(ckk, positions, oc);
@@ -325,19 +355,23 @@ class Conv2d {
         start[j] = run_start_[static_cast<std::size_t>(cj)];
       }
       for (Index i = 0; i < kernel_; ++i)
-        for (Index r = 0; r < L;) {  // chunks of 4, 2 or 1 packets of run i
+        for (Index r = 0; r < L;) {  // chunks of 4 (where there are 32 registers), 2 or 1 vectors of run i
           for (int j = 0; j < np; ++j) x[j] = dx + start[j] + i * row_stride_ + r;
           const S* wt = ws.weight_t.data() + i * L + r;
-          const Index left = (L - r) / ps;
-          if (conv_kernels::max_tile_packets >= 4 && left >= 4) {
-            conv_kernels::input_gradient_tile<S, std::min(4, conv_kernels::max_tile_packets), np>(wt, ckk, oc, d, valid, x);
-            r += std::min(4, conv_kernels::max_tile_packets) * ps;
-          } else if (left >= 2) {
-            conv_kernels::input_gradient_tile<S, 2, np>(wt, ckk, oc, d, valid, x);
-            r += 2 * ps;
+          const Index left = (L - r) / vs;
+          if constexpr (Shape::max_tile >= 4) {
+            if (left >= 4) {
+              K::template input_gradient_tile<S, 4, np>(wt, ckk, oc, d, valid, x);
+              r += 4 * vs;
+              continue;
+            }
+          }
+          if (left >= 2) {
+            K::template input_gradient_tile<S, 2, np>(wt, ckk, oc, d, valid, x);
+            r += 2 * vs;
           } else {
-            conv_kernels::input_gradient_tile<S, 1, np>(wt, ckk, oc, d, valid, x);
-            r += ps;
+            K::template input_gradient_tile<S, 1, np>(wt, ckk, oc, d, valid, x);
+            r += vs;
           }
         }
     }
@@ -426,7 +460,8 @@ class Conv2d {
   std::vector<int> order_;      // internal patch row → PyTorch weight column
   std::vector<int> run_start_;  // per output position: the input offset of its patch's first run
   Index run_length_ = 0, row_stride_ = 0;
-  int channel_tile_ = 0;                  // packets of output channels per implicit-kernel tile; 0: the packed path
+  conv_kernels::Isa isa_ = conv_kernels::Isa::portable;  // the implicit kernels' instruction set
+  int channel_tile_ = 0;  // vectors of output channels per implicit-kernel tile; 0: the packed path
   bool input_gradient_fits_ = false;  // dX can run on the implicit kernel (the runs are whole packets)
 };
 

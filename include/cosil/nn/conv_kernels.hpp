@@ -18,15 +18,21 @@
 //             packet of consecutive input positions): QP packets × NP columns of accumulators over the output
 //             channels, then added into dX where the patch lies (col2im fused into the product's store).
 //
-// Written with Eigen's packet primitives (ploadu, pset1, pmadd, pstoreu), so one source serves SSE, AVX, AVX-512
-// and NEON; tile sizes follow the register count Eigen reports. Conv2d falls back to the packed path where a
-// shape does not fit (out_channels not a multiple of the packet size; for dX, run_length not one), and where
-// Eigen does not vectorise at all.
+// The tiles are written once (cosil/nn/conv_tiles.hpp) over a small vector interface, and compiled for Eigen's
+// packets (the build's own instruction set: SSE2, AVX, AVX-512 or NEON, per its flags) and, in GCC builds for
+// x86-64 whose flags do not enable AVX-512, also for AVX2 + FMA and for AVX-512 inside regions compiled for those
+// targets. The best set the CPU has is chosen at run time (`selected_isa`), so a plain Release build — a
+// downstream project's, or CI's — gets the wide kernels too. The float path is dispatched; double (the
+// finite-difference tests) runs on Eigen's packets. Conv2d falls back to the packed path where a shape does not
+// fit (out_channels not a whole number of vectors; for dX, run_length not one) and where nothing vectorises.
 #pragma once
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <atomic>
+#include <cstdlib>
+#include <cstring>
+#include <type_traits>
 
 #include "cosil/nn/types.hpp"
 
@@ -46,121 +52,171 @@ inline bool implicit_convolutions() { return implicit_convolutions_setting().loa
 
 namespace cosil::nn::conv_kernels {
 
-template <class S>
-using Packet = typename Eigen::internal::packet_traits<S>::type;
-template <class S>
-inline constexpr int packet_size = Eigen::internal::unpacket_traits<Packet<S>>::size;
-/// Vector registers of the target (Eigen's figure): 32 on AVX-512 and NEON/AArch64, 16 on AVX and x86-64 SSE.
-inline constexpr int vector_registers = EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS;
-/// The widest channel tile, in packets: 4 where there are 32 registers (4 × 6 accumulators + 4 weights + a
-/// broadcast = 29), else 2 (2 × 6 + 2 + 1 = 15).
-inline constexpr int max_tile_packets = vector_registers >= 32 ? 4 : 2;
+/// The instruction sets the tiles are compiled for.
+enum class Isa { portable, avx2, avx512 };
+inline const char* isa_name(Isa isa) { return isa == Isa::avx512 ? "avx512" : isa == Isa::avx2 ? "avx2" : "portable"; }
 
-/// Columns per forward tile for a channel tile of `ocp` packets (accumulators ≤ 24 or 12; at most 12 columns,
-/// whose input pointers must also stay in general-purpose registers).
-constexpr int forward_columns(int ocp) { return std::min(12, (vector_registers >= 32 ? 24 : 12) / ocp); }
-/// Consecutive patch rows per dW tile for a channel tile of `ocp` packets (16 or 8 accumulators).
-constexpr int gradient_rows(int ocp) { return (vector_registers >= 32 ? 16 : 8) / ocp; }
-/// Columns per dX tile (QP ≤ max_tile_packets packets of patch rows).
-inline constexpr int input_gradient_columns = 6;
+/// Tile shapes for vectors of `Size` scalars and `Registers` vector registers.
+template <int Size, int Registers>
+struct Shape {
+  static constexpr int vector_size = Size;
+  /// The widest channel tile, in vectors: 4 with 32 registers (4 × 6 accumulators + 4 weights + a broadcast =
+  /// 29), else 2 (2 × 6 + 2 + 1 = 15).
+  static constexpr int max_tile = Registers >= 32 ? 4 : 2;
+  /// Columns per forward tile for a channel tile of `ocp` vectors (≤ 24 or 12 accumulators; at most 12 columns,
+  /// whose input pointers must also stay in general-purpose registers).
+  static constexpr int forward_columns(int ocp) { return std::min(12, (Registers >= 32 ? 24 : 12) / ocp); }
+  /// Consecutive patch rows per dW tile for a channel tile of `ocp` vectors (16 or 8 accumulators).
+  static constexpr int gradient_rows(int ocp) { return (Registers >= 32 ? 16 : 8) / ocp; }
+  /// Columns per dX tile (of up to max_tile vectors of patch rows).
+  static constexpr int input_gradient_columns = 6;
+  /// The channel tile (vectors) for `channels` output channels: the widest of 4, 2, 1 that divides them; 0 when
+  /// the channels are not a whole number of vectors or there are no vectors (the packed path is used).
+  static int channel_tile(Index channels) {
+    if (Size == 1 || channels % Size != 0) return 0;
+    const Index vectors = channels / Size;
+    for (int t = max_tile; t > 1; t /= 2)
+      if (vectors % t == 0) return t;
+    return 1;
+  }
+};
 
-/// The channel tile (packets) for `channels` output channels: the widest of 4, 2, 1 that divides them; 0 when
-/// the channels are not a whole number of packets or Eigen does not vectorise (the packed path is used).
+namespace portable {
+/// Eigen's packets: the instruction set of the build's flags.
 template <class S>
-int channel_tile(Index channels) {
-  constexpr int ps = packet_size<S>;
-  if (ps == 1 || channels % ps != 0) return 0;
-  const Index packets = channels / ps;
-  for (int t = max_tile_packets; t > 1; t /= 2)
-    if (packets % t == 0) return t;
-  return 1;
+struct Vec {
+  using Type = typename Eigen::internal::packet_traits<S>::type;
+  static constexpr int size = Eigen::internal::unpacket_traits<Type>::size;
+  static Type load(const S* p) { return Eigen::internal::ploadu<Type>(p); }
+  static Type broadcast(S x) { return Eigen::internal::pset1<Type>(x); }
+  static Type fma(Type a, Type b, Type c) { return Eigen::internal::pmadd(a, b, c); }
+  static Type max(Type a, Type b) { return Eigen::internal::pmax(a, b); }
+  static Type add(Type a, Type b) { return Eigen::internal::padd(a, b); }
+  static void store(S* p, Type v) { Eigen::internal::pstoreu(p, v); }
+};
+#include "cosil/nn/conv_tiles.hpp"
+}  // namespace portable
+
+/// The portable kernel set, for scalar S (float or double).
+struct Portable {
+  static constexpr Isa isa = Isa::portable;
+  template <class S>
+  static constexpr bool supports = true;
+  template <class S>
+  using ShapeFor = Shape<portable::Vec<S>::size, EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS>;
+  template <class S, int OCP, int NP, class... A>
+  static void forward_tile(A... a) { portable::forward_tile<S, OCP, NP>(a...); }
+  template <class S, int OCP, int NQ, class... A>
+  static void weight_gradient_tile(A... a) { portable::weight_gradient_tile<S, OCP, NQ>(a...); }
+  template <class S, int QP, int NP, class... A>
+  static void input_gradient_tile(A... a) { portable::input_gradient_tile<S, QP, NP>(a...); }
+};
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__AVX512F__) && !defined(COSIL_NO_ISA_DISPATCH)
+#define COSIL_CONV_ISA_DISPATCH 1
+#include <immintrin.h>
+
+namespace avx2 {
+#pragma GCC push_options
+#pragma GCC target("avx2,fma")
+template <class S>
+struct Vec;
+template <>
+struct Vec<float> {
+  using Type = __m256;
+  static constexpr int size = 8;
+  static Type load(const float* p) { return _mm256_loadu_ps(p); }
+  static Type broadcast(float x) { return _mm256_set1_ps(x); }
+  static Type fma(Type a, Type b, Type c) { return _mm256_fmadd_ps(a, b, c); }
+  static Type max(Type a, Type b) { return _mm256_max_ps(a, b); }
+  static Type add(Type a, Type b) { return _mm256_add_ps(a, b); }
+  static void store(float* p, Type v) { _mm256_storeu_ps(p, v); }
+};
+#include "cosil/nn/conv_tiles.hpp"
+#pragma GCC pop_options
+}  // namespace avx2
+
+namespace avx512 {
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+template <class S>
+struct Vec;
+template <>
+struct Vec<float> {
+  using Type = __m512;
+  static constexpr int size = 16;
+  static Type load(const float* p) { return _mm512_loadu_ps(p); }
+  static Type broadcast(float x) { return _mm512_set1_ps(x); }
+  static Type fma(Type a, Type b, Type c) { return _mm512_fmadd_ps(a, b, c); }
+  static Type max(Type a, Type b) { return _mm512_max_ps(a, b); }
+  static Type add(Type a, Type b) { return _mm512_add_ps(a, b); }
+  static void store(float* p, Type v) { _mm512_storeu_ps(p, v); }
+};
+#include "cosil/nn/conv_tiles.hpp"
+#pragma GCC pop_options
+}  // namespace avx512
+
+/// The AVX2 + FMA and AVX-512 kernel sets (float only), called from code compiled for the build's flags.
+struct Avx2 {
+  static constexpr Isa isa = Isa::avx2;
+  template <class S>
+  static constexpr bool supports = std::is_same_v<S, float>;
+  template <class S>
+  using ShapeFor = Shape<8, 16>;
+  template <class S, int OCP, int NP, class... A>
+  static void forward_tile(A... a) { avx2::forward_tile<S, OCP, NP>(a...); }
+  template <class S, int OCP, int NQ, class... A>
+  static void weight_gradient_tile(A... a) { avx2::weight_gradient_tile<S, OCP, NQ>(a...); }
+  template <class S, int QP, int NP, class... A>
+  static void input_gradient_tile(A... a) { avx2::input_gradient_tile<S, QP, NP>(a...); }
+};
+struct Avx512 {
+  static constexpr Isa isa = Isa::avx512;
+  template <class S>
+  static constexpr bool supports = std::is_same_v<S, float>;
+  template <class S>
+  using ShapeFor = Shape<16, 32>;
+  template <class S, int OCP, int NP, class... A>
+  static void forward_tile(A... a) { avx512::forward_tile<S, OCP, NP>(a...); }
+  template <class S, int OCP, int NQ, class... A>
+  static void weight_gradient_tile(A... a) { avx512::weight_gradient_tile<S, OCP, NQ>(a...); }
+  template <class S, int QP, int NP, class... A>
+  static void input_gradient_tile(A... a) { avx512::input_gradient_tile<S, QP, NP>(a...); }
+};
+#endif
+
+/// The widest kernel set this CPU runs for scalar S: on a dispatching build, AVX-512 or AVX2 + FMA when the CPU
+/// has them and they are wider than the build's own vectors; otherwise the portable set. `COSIL_CONV_ISA` in the
+/// environment (portable, avx2 or avx512) lowers the choice, for benchmarks and tests; a set the CPU lacks is
+/// never chosen.
+template <class S>
+Isa selected_isa() {
+#ifdef COSIL_CONV_ISA_DISPATCH
+  if constexpr (std::is_same_v<S, float>) {
+    static const Isa chosen = [] {
+      const char* cap = std::getenv("COSIL_CONV_ISA");
+      const bool allow512 = cap == nullptr || std::strcmp(cap, "avx512") == 0;
+      const bool allow2 = allow512 || std::strcmp(cap, "avx2") == 0;
+      constexpr int own = portable::Vec<float>::size;
+      if (allow512 && own < 16 && __builtin_cpu_supports("avx512f")) return Isa::avx512;
+      if (allow2 && own < 8 && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return Isa::avx2;
+      return Isa::portable;
+    }();
+    return chosen;
+  }
+#endif
+  return Isa::portable;
 }
 
-/// y_j = [ReLU](b + Σ_q W'[:, q]·x_j[(q / L)·row_stride + q % L]) for j < valid, OCP packets of channels.
-/// w: W' at the tile's first channel (column stride `oc`); x: NP column pointers (entries ≥ valid repeat a valid
-/// one); y: NP output pointers at the tile's first channel.
-template <class S, int OCP, int NP>
-inline void forward_tile(const S* w, const S* bias, Index oc, Index kernel, Index L, Index row_stride, const S* const* x,
-                         int valid, S* const* y, bool relu) {
-  using P = Packet<S>;
-  constexpr int ps = packet_size<S>;
-  P acc[OCP][NP];
-  for (int p = 0; p < OCP; ++p) {
-    const P b = Eigen::internal::ploadu<P>(bias + p * ps);
-    for (int j = 0; j < NP; ++j) acc[p][j] = b;
-  }
-  const S* xs[NP];
-  for (int j = 0; j < NP; ++j) xs[j] = x[j];
-  const S* wq = w;
-  for (Index i = 0; i < kernel; ++i) {
-    for (Index r = 0; r < L; ++r, wq += oc) {
-      P wv[OCP];
-      for (int p = 0; p < OCP; ++p) wv[p] = Eigen::internal::ploadu<P>(wq + p * ps);
-      for (int j = 0; j < NP; ++j) {
-        const P xb = Eigen::internal::pset1<P>(xs[j][r]);
-        for (int p = 0; p < OCP; ++p) acc[p][j] = Eigen::internal::pmadd(wv[p], xb, acc[p][j]);
-      }
-    }
-    for (int j = 0; j < NP; ++j) xs[j] += row_stride;
-  }
-  const P zero = Eigen::internal::pset1<P>(S(0));
-  for (int j = 0; j < NP; ++j) {
-    if (j >= valid) break;
-    for (int p = 0; p < OCP; ++p) Eigen::internal::pstoreu(y[j] + p * ps, relu ? Eigen::internal::pmax(acc[p][j], zero) : acc[p][j]);
-  }
-}
-
-/// dw[:, jq] += Σ_c dy[:, c]·x[c][jq] for jq < NQ (NQ consecutive patch rows of one run, x[c] already at the
-/// tile's first row), c < cols; OCP packets of channels. dy: the block's output gradient at the tile's first
-/// channel (column stride `oc`); dw: dW' at (tile's first channel, first row) (column stride `oc`).
-template <class S, int OCP, int NQ>
-inline void weight_gradient_tile(const S* dy, Index oc, const S* const* x, Index offset, Index cols, S* dw) {
-  using P = Packet<S>;
-  constexpr int ps = packet_size<S>;
-  P acc[OCP][NQ];
-  for (int q = 0; q < NQ; ++q)
-    for (int p = 0; p < OCP; ++p) acc[p][q] = Eigen::internal::ploadu<P>(dw + q * oc + p * ps);
-  for (Index c = 0; c < cols; ++c, dy += oc) {
-    P d[OCP];
-    for (int p = 0; p < OCP; ++p) d[p] = Eigen::internal::ploadu<P>(dy + p * ps);
-    const S* xc = x[c] + offset;
-    for (int q = 0; q < NQ; ++q) {
-      const P xb = Eigen::internal::pset1<P>(xc[q]);
-      for (int p = 0; p < OCP; ++p) acc[p][q] = Eigen::internal::pmadd(d[p], xb, acc[p][q]);
-    }
-  }
-  for (int q = 0; q < NQ; ++q)
-    for (int p = 0; p < OCP; ++p) Eigen::internal::pstoreu(dw + q * oc + p * ps, acc[p][q]);
-}
-
-/// dx_j[0 … QP·ps) += Σ_o wt[o·ckk + …]·dy_j[o] for j < valid: QP packets of consecutive patch rows (of one run)
-/// × NP columns. wt: W'ᵀ (ckk × oc, column-major) at the tile's first row; dy: NP column pointers into dY
-/// (entries ≥ valid repeat a valid one); dx: NP pointers to where the rows' input gradients lie.
-template <class S, int QP, int NP>
-inline void input_gradient_tile(const S* wt, Index ckk, Index oc, const S* const* dy, int valid, S* const* dx) {
-  using P = Packet<S>;
-  constexpr int ps = packet_size<S>;
-  P acc[QP][NP];
-  for (int p = 0; p < QP; ++p)
-    for (int j = 0; j < NP; ++j) acc[p][j] = Eigen::internal::pset1<P>(S(0));
-  const S* ds[NP];
-  for (int j = 0; j < NP; ++j) ds[j] = dy[j];
-  for (Index o = 0; o < oc; ++o, wt += ckk) {
-    P wv[QP];
-    for (int p = 0; p < QP; ++p) wv[p] = Eigen::internal::ploadu<P>(wt + p * ps);
-    for (int j = 0; j < NP; ++j) {
-      const P b = Eigen::internal::pset1<P>(ds[j][o]);
-      for (int p = 0; p < QP; ++p) acc[p][j] = Eigen::internal::pmadd(wv[p], b, acc[p][j]);
-    }
-  }
-  // Neighbouring patches overlap where stride < kernel: the columns are added one after the other.
-  for (int j = 0; j < NP; ++j) {
-    if (j >= valid) break;
-    for (int p = 0; p < QP; ++p) {
-      S* d = dx[j] + p * ps;
-      Eigen::internal::pstoreu(d, Eigen::internal::padd(Eigen::internal::ploadu<P>(d), acc[p][j]));
-    }
-  }
+/// Calls f(K{}) with the kernel set of `isa` (K: Portable, Avx2 or Avx512).
+template <class F>
+decltype(auto) with_kernels(Isa isa, F&& f) {
+#ifdef COSIL_CONV_ISA_DISPATCH
+  if (isa == Isa::avx512) return f(Avx512{});
+  if (isa == Isa::avx2) return f(Avx2{});
+#endif
+  (void)isa;
+  return f(Portable{});
 }
 
 }  // namespace cosil::nn::conv_kernels
