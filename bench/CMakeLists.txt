@@ -1,6 +1,6 @@
 # cosil-bench: timings of the engine, the update and the environments (see docs/performance.md).
 # Build it with the `bench` preset (Release + -march=native) for the recorded figures.
-add_executable(cosil-bench cosil_bench.cpp bench_sequence.cpp bench_peak.cpp bench_update.cpp bench_env.cpp bench_rollout.cpp
+add_executable(cosil-bench cosil_bench.cpp bench_sequence.cpp bench_peak.cpp bench_gemm.cpp bench_update.cpp bench_env.cpp bench_rollout.cpp
                bench_train.cpp)
 target_link_libraries(cosil-bench PRIVATE cosil cosil_program_flags cosil_native_flags)
 target_compile_definitions(cosil-bench PRIVATE COSIL_COUNT_FLOPS)

@@ -29,8 +29,10 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   const int T = opt.str("T") == "case" ? c.T : opt.integer("T", 1, 100000);
   const std::string lengths = opt.choice("lengths", {"full", "mix"});
   const std::string conv = opt.choice("conv", {"implicit", "packed"});
+  const std::string products = opt.choice("products", {"cosil", "eigen"});
   nn::set_num_threads(threads);
   nn::set_implicit_convolutions(conv == "implicit");  // the convolutions' products (cosil/nn/conv_kernels.hpp)
+  nn::set_eigen_products(products == "eigen");         // the other products (cosil/nn/gemm.hpp)
   LearnerConfig cfg;
   cfg.gamma = c.gamma;
   cfg.actor_lr = cfg.critic_lr = c.lr;
@@ -91,7 +93,9 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   j.field("bench", "update").field("case", name).field("method", opt.str("method"))
       .field("memory", Memory::name).field("threads", threads).field("T", T).field("B", B).field("lengths", lengths)
       .field("conv", conv)
-      .field("conv_isa", conv == "implicit" ? nn::conv_kernels::isa_name(nn::conv_kernels::selected_isa<float>()) : "eigen-gebp")
+      .field("conv_isa", conv == "implicit" ? nn::simd::isa_name(nn::simd::selected_isa<float>()) : "eigen-gebp")
+      .field("products", products)
+      .field("products_isa", products == "cosil" ? nn::simd::isa_name(nn::simd::selected_isa<float>()) : "build flags")
       .field("mean_valid_length", valid / iters).field("warmup", warmup).field("iters", iters)
       .field("ms_per_update", 1e3 * med).field("ms_min", 1e3 * *std::min_element(times.begin(), times.end()))
       .field("ms_max", 1e3 * *std::max_element(times.begin(), times.end())).field("gemm_flops_per_update", flops)
@@ -125,7 +129,7 @@ int dispatch(const Options& opt) {
 int update_main(int argc, char** argv) {
   const Options opt(argc, argv, 2,
                     {{"case", "car-flag"}, {"method", "cosil"}, {"memory", "lstm"}, {"lengths", "full"}, {"threads", "1"},
-                     {"batch", "32"}, {"T", "case"}, {"conv", "implicit"}, {"warmup", "3"}, {"iters", "20"}, {"seed", "0"}});
+                     {"batch", "32"}, {"T", "case"}, {"conv", "implicit"}, {"products", "cosil"}, {"warmup", "3"}, {"iters", "20"}, {"seed", "0"}});
   if (opt.help()) {
     std::printf("cosil-bench update: one full update of a method of the method table (--method %s; cosil and sac vs\n"
                 "torch_cosil_update.py, td3 and dagger vs bench/torch_method_update.py)\n%s",

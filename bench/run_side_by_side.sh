@@ -6,10 +6,13 @@
 #   bench/run_side_by_side.sh hybrids    only the BC+SAC / BC2SAC / ADV-Off rows, with SAC and COSIL as the baseline
 #   bench/run_side_by_side.sh pixels     the convolutional cases (Block-Picking, Minigrid-Memory) with the convolutions'
 #                                        two product paths (--conv packed | implicit) beside PyTorch, two rounds
+#   bench/run_side_by_side.sh products   the vector domains' updates (Car-Flag, Bumps-1D, LunarLander-P) on the two
+#                                        float product kernels (--products eigen | cosil) beside PyTorch, two rounds;
+#                                        COSIL_BENCH=build/release/bench/cosil-bench times the plain Release build
 #   bench/run_side_by_side.sh advisor    ADV-Off against BC+SAC (the same update without the auxiliary head), six
 #                                        alternations of 20 updates each, Bumps-1D and Car-Flag, full length, 1 thread
 cd "$(dirname "$0")/.."
-B=./build/bench/bench/cosil-bench
+B=${COSIL_BENCH:-./build/bench/bench/cosil-bench}
 T=${TORCH_BENCH:-../shared/bench}
 export LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-openmp
 $B peak --threads 1; $B peak --threads 2
@@ -53,6 +56,15 @@ pixels() {  # cosil/nn/conv_kernels.hpp against the packed path it replaces, alt
     /usr/bin/python3 $T/torch_cosil_update.py --case minigrid-memory --lengths $len --threads $th --warmup 3 --iters 10 --json
   done; done; done
 }
+products() {  # cosil/nn/gemm_kernels.hpp against Eigen's GEBP kernel, alternated with PyTorch
+  for round in 1 2; do for len in full mix; do for th in 1 2; do for case in car-flag bumps-1d lunarlander-p; do
+    for p in eigen cosil; do
+      $B update --case $case --products $p --lengths $len --threads $th --warmup 3 --iters 10
+    done
+    /usr/bin/python3 $T/torch_cosil_update.py --case $case --lengths $len --threads $th --warmup 3 --iters 10 --json
+  done; done; done; done
+}
+if [ "${1:-all}" = products ]; then products; exit 0; fi
 if [ "${1:-all}" = pixels ]; then pixels; exit 0; fi
 if [ "${1:-all}" = advisor ]; then advisor; exit 0; fi
 if [ "${1:-all}" = methods ]; then methods; exit 0; fi

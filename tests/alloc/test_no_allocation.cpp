@@ -93,6 +93,15 @@ TEST_CASE("a full COSIL update allocates nothing after the first call (continuou
   CHECK(allocations_per_update<Agent, cosil::ObservationSpace<float, 3>, cosil::Box<1>>(2) == 0);
 }
 
+TEST_CASE("the same update on Eigen's products (set_eigen_products) allocates nothing after the first call", "[alloc]") {
+  // the default runs float products on cosil's kernel (its per-thread block of op(A)); this is the other backend
+  using Agent = cosil::Learner<cosil::SquaredDistance, cosil::Box<1>, cosil::memory::Lstm<128>>;
+  cosil::nn::set_eigen_products(true);
+  CHECK(allocations_per_update<Agent, cosil::ObservationSpace<float, 3>, cosil::Box<1>>(1) == 0);
+  CHECK(allocations_per_update<Agent, cosil::ObservationSpace<float, 3>, cosil::Box<1>>(2) == 0);
+  cosil::nn::set_eigen_products(false);
+}
+
 TEST_CASE("a full update allocates nothing after the first call (discrete SAC, GRU, Minigrid CNN)", "[alloc]") {
   using Agent = cosil::Learner<cosil::Entropy, cosil::Discrete<3>, cosil::memory::Gru<128>>;
   CHECK(allocations_per_update<Agent, cosil::ObservationSpace<std::uint8_t, 7, 7, 3>, cosil::Discrete<3>>(1) == 0);

@@ -278,7 +278,7 @@ TEST_CASE("Conv2d on the implicit-GEMM kernels: finite differences, and the pack
 TEST_CASE("Conv2d in float on this CPU's kernel set: the packed path's results on Block-Picking's layers", "[nn]") {
   using F = Matrix<float>;
   Rng rng(13);
-  INFO("kernel set: " << conv_kernels::isa_name(conv_kernels::selected_isa<float>()));
+  INFO("kernel set: " << simd::isa_name(simd::selected_isa<float>()));
   for (const auto& [shape, oc, k, stride] : {std::tuple{ImageShape{84, 84, 3}, Index{32}, Index{8}, Index{4}},
                                              std::tuple{ImageShape{20, 20, 32}, Index{64}, Index{4}, Index{2}},
                                              std::tuple{ImageShape{9, 9, 64}, Index{64}, Index{3}, Index{1}}}) {

@@ -17,6 +17,7 @@
 #include <limits>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "cosil/nn/activation.hpp"
@@ -85,13 +86,13 @@ class Conv2d {
         run_start_[static_cast<std::size_t>(oh * output_.width + ow)] = static_cast<int>((oh * stride * input.width + ow * stride) * input.channels);
     run_length_ = kernel * input.channels;
     row_stride_ = input.width * input.channels;
-    // the widest kernel set the CPU has (conv_kernels::selected_isa); the build's own vectors where that set's
+    // the widest kernel set the CPU has (simd::selected_isa); the build's own vectors where that set's
     // are too wide for this layer's channels
-    isa_ = conv_kernels::selected_isa<S>();
+    isa_ = simd::selected_isa<S>();
     int vector_size = 1;
-    auto tile_for = [&](conv_kernels::Isa isa) {
+    auto tile_for = [&](simd::Isa isa) {
       return conv_kernels::with_kernels(isa, [&]<class K>(K) {
-        if constexpr (K::template supports<S>) {
+        if constexpr (K::template supports_scalar<S>) {
           vector_size = K::template ShapeFor<S>::vector_size;
           return K::template ShapeFor<S>::channel_tile(out_channels);
         } else {
@@ -100,7 +101,7 @@ class Conv2d {
       });
     };
     channel_tile_ = tile_for(isa_);
-    if (channel_tile_ == 0 && isa_ != conv_kernels::Isa::portable) channel_tile_ = tile_for(isa_ = conv_kernels::Isa::portable);
+    if (channel_tile_ == 0 && isa_ != simd::Isa::portable) channel_tile_ = tile_for(isa_ = simd::Isa::portable);
     input_gradient_fits_ = channel_tile_ > 0 && run_length_ % vector_size == 0;
   }
 
@@ -165,8 +166,8 @@ class Conv2d {
   /// when the runs (kernel · in_channels) are too. They do while implicit_convolutions() is true (the default).
   bool implicit_products() const { return channel_tile_ > 0; }
   bool implicit_input_gradient() const { return input_gradient_fits_; }
-  /// The kernel set the implicit products run on (conv_kernels::selected_isa, or the portable one).
-  conv_kernels::Isa kernel_isa() const { return isa_; }
+  /// The kernel set the implicit products run on (simd::selected_isa, or the portable one).
+  simd::Isa kernel_isa() const { return isa_; }
 
   auto output(ConvWorkspace<S>& ws) const { return ws.output.leftCols(ws.columns); }
 
@@ -271,15 +272,20 @@ class Conv2d {
         bias_.grad += part_grad.dbias;
       }
   }
-  /// Y's columns [c0, c1) by the implicit forward kernel of the layer's kernel set and channel tile.
-  void forward_implicit(const ConvWorkspace<S>& ws, Index c0, Index c1, S* Y, bool relu) const {
-    conv_kernels::with_kernels(isa_, [&]<class K>(K) {
-      if constexpr (K::template supports<S>) {
-        if (ws.channel_tile == 4) forward_implicit<K, 4>(ws, c0, c1, Y, relu);
-        else if (ws.channel_tile == 2) forward_implicit<K, 2>(ws, c0, c1, Y, relu);
-        else forward_implicit<K, 1>(ws, c0, c1, Y, relu);
+  /// Calls f(K{}, std::integral_constant<int, OCP>{}) with the layer's kernel set K and its channel tile OCP.
+  template <class F>
+  void with_channel_tile(const ConvWorkspace<S>& ws, F&& f) const {
+    conv_kernels::with_kernels(isa_, [&]<class K>(K k) {
+      if constexpr (K::template supports_scalar<S>) {
+        if (ws.channel_tile == 4) f(k, std::integral_constant<int, 4>{});
+        else if (ws.channel_tile == 2) f(k, std::integral_constant<int, 2>{});
+        else f(k, std::integral_constant<int, 1>{});
       }
     });
+  }
+  /// Y's columns [c0, c1) by the implicit forward kernel of the layer's kernel set and channel tile.
+  void forward_implicit(const ConvWorkspace<S>& ws, Index c0, Index c1, S* Y, bool relu) const {
+    with_channel_tile(ws, [&]<class K, int OCP>(K, std::integral_constant<int, OCP>) { forward_implicit<K, OCP>(ws, c0, c1, Y, relu); });
   }
   template <class K, int OCP>
   void forward_implicit(const ConvWorkspace<S>& ws, Index c0, Index c1, S* Y, bool relu) const {
@@ -301,12 +307,8 @@ class Conv2d {
   }
   /// dW' (oc × ckk, column-major) += dY_block·P_blockᵀ for the block's columns [c0, c0 + cols) (≤ block_columns).
   void weight_gradient_implicit(const ConvWorkspace<S>& ws, const S* dY, Index c0, Index cols, S* dw) const {
-    conv_kernels::with_kernels(isa_, [&]<class K>(K) {
-      if constexpr (K::template supports<S>) {
-        if (ws.channel_tile == 4) weight_gradient_implicit<K, 4>(ws, dY, c0, cols, dw);
-        else if (ws.channel_tile == 2) weight_gradient_implicit<K, 2>(ws, dY, c0, cols, dw);
-        else weight_gradient_implicit<K, 1>(ws, dY, c0, cols, dw);
-      }
+    with_channel_tile(ws, [&]<class K, int OCP>(K, std::integral_constant<int, OCP>) {
+      weight_gradient_implicit<K, OCP>(ws, dY, c0, cols, dw);
     });
   }
   template <class K, int OCP>
@@ -334,7 +336,7 @@ class Conv2d {
   /// One sample's input gradient dx (zeroed) += col2im(W'ᵀ·dY) by the implicit kernel; dy: its oc × positions.
   void input_gradient_implicit(const ConvWorkspace<S>& ws, const S* dy, S* dx) const {
     conv_kernels::with_kernels(isa_, [&]<class K>(K) {
-      if constexpr (K::template supports<S>) input_gradient_implicit<K>(ws, dy, dx);
+      if constexpr (K::template supports_scalar<S>) input_gradient_implicit<K>(ws, dy, dx);
     });
   }
   template <class K>
@@ -460,7 +462,7 @@ class Conv2d {
   std::vector<int> order_;      // internal patch row → PyTorch weight column
   std::vector<int> run_start_;  // per output position: the input offset of its patch's first run
   Index run_length_ = 0, row_stride_ = 0;
-  conv_kernels::Isa isa_ = conv_kernels::Isa::portable;  // the implicit kernels' instruction set
+  simd::Isa isa_ = simd::Isa::portable;  // the implicit kernels' instruction set
   int channel_tile_ = 0;  // vectors of output channels per implicit-kernel tile; 0: the packed path
   bool input_gradient_fits_ = false;  // dX can run on the implicit kernel (the runs are whole packets)
 };

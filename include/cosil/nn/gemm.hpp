@@ -5,14 +5,24 @@
 // Eigen's own blocked GEMM kernel (the one `operator*` ends in) with packing buffers that belong to the
 // calling thread and only ever grow, and splits large products by columns of C over the engine's thread pool.
 // op(X) is X or Xᵀ; a transposed operand is read in place (no copy). beta is 0 (overwrite) or 1 (accumulate).
+//
+// float products run on cosil's own kernel (cosil/nn/gemm_kernels.hpp) for the CPU's widest instruction set,
+// chosen once per process (simd::selected_isa): in a plain Release build on x86-64, whose Eigen kernel is SSE2, it
+// runs AVX-512 or AVX2 code; under -march=native it is compiled for the same vectors as Eigen's and measured
+// 1.3–1.4× faster on the update's products (docs/performance.md). It takes whole vectors of rows; the last m mod 8
+// (or 16) rows of a product, double (the finite-difference tests) and `set_eigen_products(true)` use Eigen's.
 #pragma once
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <atomic>
 #include <cstddef>
+#include <type_traits>
+#include <vector>
 
+#include "cosil/nn/gemm_kernels.hpp"
 #include "cosil/nn/parallel.hpp"
+#include "cosil/nn/simd.hpp"
 #include "cosil/nn/types.hpp"
 
 namespace cosil::nn {
@@ -28,6 +38,22 @@ inline std::atomic<long long>& madd_counter() {
 #else
 #define COSIL_COUNT_MADDS(m, n, k) ((void)0)
 #endif
+
+/// Process setting (like set_num_threads): whether float products run on Eigen's GEBP kernel instead of cosil's
+/// own (false, the default). The two compute the same sums in different orders; the tests compare them and
+/// benchmarks time them side by side (`cosil-bench update --products eigen|cosil`, `cosil-bench gemm`).
+inline std::atomic<bool>& eigen_products_setting() {
+  static std::atomic<bool> on{false};
+  return on;
+}
+inline void set_eigen_products(bool on) { eigen_products_setting().store(on, std::memory_order_relaxed); }
+inline bool eigen_products() { return eigen_products_setting().load(std::memory_order_relaxed); }
+
+/// Whether a product in S runs on cosil's kernel: float, unless set_eigen_products(true).
+template <class S>
+bool own_products() {
+  return std::is_same_v<S, float> && !eigen_products();
+}
 
 namespace detail {
 
@@ -75,12 +101,29 @@ void gemm_kernel(Index m, Index n, Index k, S alpha, const S* a, Index lda, cons
 }
 
 template <class S>
-void gemm_dispatch(bool ta, bool tb, Index m, Index n, Index k, S alpha, const S* a, Index lda, const S* b,
-                   Index ldb, S* c, Index ldc) {
+void eigen_gemm(bool ta, bool tb, Index m, Index n, Index k, S alpha, const S* a, Index lda, const S* b, Index ldb,
+                S* c, Index ldc) {
   if (!ta && !tb) gemm_kernel<S, false, false>(m, n, k, alpha, a, lda, b, ldb, c, ldc);
   else if (ta && !tb) gemm_kernel<S, true, false>(m, n, k, alpha, a, lda, b, ldb, c, ldc);
   else if (!ta && tb) gemm_kernel<S, false, true>(m, n, k, alpha, a, lda, b, ldb, c, ldc);
   else gemm_kernel<S, true, true>(m, n, k, alpha, a, lda, b, ldb, c, ldc);
+}
+
+/// Single-threaded C(m×n) += alpha·op(A)·op(B): on cosil's kernel for the CPU's widest set (own_products: float,
+/// whole vectors of rows), on Eigen's for the rest.
+template <class S>
+void gemm_dispatch(bool ta, bool tb, Index m, Index n, Index k, S alpha, const S* a, Index lda, const S* b,
+                   Index ldb, S* c, Index ldc) {
+  if (own_products<S>()) {
+    const simd::Isa isa = simd::selected_isa<S>();
+    const Index whole = m - m % gemm_kernels::vector_size<S>(isa);
+    if (whole > 0) gemm_kernels::multiply<S>(isa, ta, tb, whole, n, k, alpha, a, lda, nullptr, b, ldb, c, ldc);
+    if (whole == m) return;
+    a += ta ? whole * lda : whole;
+    c += whole;
+    m -= whole;
+  }
+  eigen_gemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, c, ldc);
 }
 
 }  // namespace detail
@@ -118,9 +161,10 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
     };
     thread_pool().run(parts, part);
   } else if (parts > 1 && m >= 16 * parts) {
-    // Few columns (a recurrent step): split the rows of C (and of op(A)) instead.
+    // Few columns (a recurrent step): split the rows of C (and of op(A)) instead, at multiples of 16 rows (whole
+    // vectors of every kernel, so each row is computed as on one thread).
     auto part = [&](int p) {
-      const Index i0 = split_begin(m / 8, parts, p) * 8, i1 = p + 1 == parts ? m : split_begin(m / 8, parts, p + 1) * 8;
+      const Index i0 = split_begin(m / 16, parts, p) * 16, i1 = p + 1 == parts ? m : split_begin(m / 16, parts, p + 1) * 16;
       const S* ai = trans_a ? a + i0 * lda : a + i0;
       detail::gemm_dispatch(trans_a, trans_b, i1 - i0, n, k, alpha, ai, lda, b, ldb, c + i0, ldc);
     };
@@ -130,10 +174,11 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
   }
 }
 
-/// A left operand packed once into the GEMM kernel's panel format, for products repeated with many small
-/// right operands: the recurrent product W_hh·h_{t-1} of every time step (and W_hhᵀ·δ in the backward pass).
-/// Eigen's product would repack the 512 × 128 weight at every step — as much memory traffic as the step's
-/// arithmetic; here each step packs only its (128 × batch) right operand. `multiply` is thread-safe
+/// A left operand packed once into the GEMM kernels' formats, for products repeated with many small right
+/// operands: the recurrent product W_hh·h_{t-1} of every time step (and W_hhᵀ·δ in the backward pass). A product
+/// that packed it would repack the 512 × 128 weight at every step — as much memory traffic as the step's
+/// arithmetic. Packed for Eigen's kernel (multiply_packed, Conv2d's packed path) and, where products run on
+/// cosil's (own_products), for it too: `multiply` then runs there, as gemm() would. `multiply` is thread-safe
 /// (read-only on the packed panels), so the threads of a time loop share one PackedLhs.
 template <class S>
 class PackedLhs {
@@ -145,6 +190,18 @@ class PackedLhs {
     if (block_.size() < static_cast<std::size_t>(m_ * k_ + 64)) block_.resize(static_cast<std::size_t>(m_ * k_ + 64));
     if (trans) pack_impl<Eigen::RowMajor>(A);
     else pack_impl<Eigen::ColMajor>(A);
+    // Where gemm() runs on cosil's kernel, `multiply` does too: op(A)'s whole vectors of rows packed for it, the
+    // last m mod 8 (or 16) rows kept column-major for Eigen's kernel.
+    own_ = own_products<S>();
+    if (own_) {
+      isa_ = simd::selected_isa<S>();
+      whole_ = m_ - m_ % gemm_kernels::vector_size<S>(isa_);
+      if (own_block_.size() < static_cast<std::size_t>(m_ * k_)) own_block_.resize(static_cast<std::size_t>(m_ * k_));
+      gemm_kernels::pack<S>(isa_, A.data(), A.outerStride(), trans, whole_, k_, own_block_.data());
+      Eigen::Map<Matrix<S>> rest(own_block_.data() + whole_ * k_, m_ - whole_, k_);
+      if (trans) rest = A.rightCols(m_ - whole_).transpose();
+      else rest = A.bottomRows(m_ - whole_);
+    }
   }
   Index rows() const { return m_; }
   Index depth() const { return k_; }
@@ -168,6 +225,15 @@ class PackedLhs {
     const Index n = B.cols();
     if (n == 0 || m_ == 0 || k_ == 0) return;
     COSIL_COUNT_MADDS(m_, n, k_);
+    if (own_) {
+      if (whole_ > 0)
+        gemm_kernels::multiply<S>(isa_, false, false, whole_, n, k_, alpha, nullptr, 0, own_block_.data(), B.data(), B.outerStride(),
+                                  C.data(), C.outerStride());
+      if (whole_ < m_)
+        detail::eigen_gemm(false, false, m_ - whole_, n, k_, alpha, own_block_.data() + whole_ * k_, m_ - whole_, B.data(),
+                           B.outerStride(), C.data() + whole_, C.outerStride());
+      return;
+    }
     using Traits = Eigen::internal::gebp_traits<S, S>;
     using RhsMapper = Eigen::internal::const_blas_data_mapper<S, Index, Eigen::ColMajor>;
     using ResMapper = Eigen::internal::blas_data_mapper<S, Index, Eigen::ColMajor, Eigen::Unaligned, 1>;
@@ -188,8 +254,11 @@ class PackedLhs {
     pack_lhs(block_.data(), LhsMapper(A.data(), A.outerStride()), k_, m_);
   }
 
-  std::vector<S, Eigen::aligned_allocator<S>> block_;
-  Index m_ = 0, k_ = 0;
+  std::vector<S, Eigen::aligned_allocator<S>> block_;  // Eigen's panel format (multiply_packed; multiply on Eigen's kernel)
+  std::vector<S, Eigen::aligned_allocator<S>> own_block_;  // cosil's kernel's packing of op(A), then its last rows column-major
+  bool own_ = false;  // multiply on cosil's kernel (own_products when packed), else Eigen's on block_
+  simd::Isa isa_ = simd::Isa::portable;
+  Index m_ = 0, k_ = 0, whole_ = 0;
 };
 
 /// Columns per panel of the kernel's packed right operand (Eigen's gebp_traits::nr). The layout multiply_packed

@@ -1,0 +1,174 @@
+// The matrix product: cosil's own kernel (cosil/nn/gemm_kernels.hpp) on every instruction set this CPU runs, and
+// gemm() / PackedLhs as the engine calls them, against a product summed in double.
+#include <catch2/catch.hpp>
+
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "cosil/nn/gemm.hpp"
+#include "cosil/nn/parallel.hpp"
+
+using namespace cosil::nn;
+
+namespace {
+
+template <class S>
+Matrix<S> random(Index rows, Index cols, std::mt19937& gen) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Matrix<S> m(rows, cols);
+  for (Index j = 0; j < cols; ++j)
+    for (Index i = 0; i < rows; ++i) m(i, j) = static_cast<S>(u(gen));
+  return m;
+}
+
+/// C0 + alpha·op(A)·op(B) summed in double, and the sum of the products' magnitudes (the bound of a float
+/// product's rounding is proportional to it).
+template <class S>
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> reference(const Matrix<S>& A, bool ta, const Matrix<S>& B, bool tb, double alpha,
+                                                      const Matrix<S>& C0) {
+  const Eigen::MatrixXd a = ta ? Eigen::MatrixXd(A.template cast<double>().transpose()) : A.template cast<double>();
+  const Eigen::MatrixXd b = tb ? Eigen::MatrixXd(B.template cast<double>().transpose()) : B.template cast<double>();
+  return {C0.template cast<double>() + alpha * a * b, C0.template cast<double>().cwiseAbs() + std::abs(alpha) * a.cwiseAbs() * b.cwiseAbs()};
+}
+
+/// The rounding bound of a product of depth k in precision S, per unit of the entry's magnitude: (k + 2)·u, u the
+/// unit roundoff (k additions and the two of C + alpha·(…)). A wrong index or a missing term is off by about 1/k of
+/// the magnitude, far above it.
+template <class S>
+double bound(Index k) {
+  return static_cast<double>(k + 2) * std::numeric_limits<S>::epsilon() / 2;
+}
+
+/// max over entries of |got − want| / (magnitude + 1): in units of the entry's scale.
+template <class S>
+double worst(const Matrix<S>& got, const std::pair<Eigen::MatrixXd, Eigen::MatrixXd>& want) {
+  return ((got.template cast<double>() - want.first).cwiseAbs().array() / (want.second.array() + 1.0)).maxCoeff();
+}
+
+std::vector<simd::Isa> runnable_sets() {
+  std::vector<simd::Isa> sets;
+  for (simd::Isa isa : {simd::Isa::portable, simd::Isa::avx2, simd::Isa::avx512})
+    if (simd::runnable<float>(isa)) sets.push_back(isa);
+  return sets;
+}
+
+}  // namespace
+
+TEST_CASE("cosil's product kernel on every instruction set this CPU runs: the product summed in double", "[nn][gemm]") {
+  std::mt19937 gen(7);
+  for (simd::Isa isa : runnable_sets()) {
+    const Index v = gemm_kernels::vector_size<float>(isa);
+    // rows: every tile height and the 256-row blocks; columns: every strip width and their combinations, read in
+    // place (< 16) and packed; depth: one step, a partial block, exactly one block, across blocks; op(A) in place,
+    // transposed (packed) and prepacked.
+    for (Index m : {v, 2 * v, 3 * v, 4 * v, 7 * v, 17 * v})
+      for (Index n : {Index{1}, Index{2}, Index{3}, Index{5}, Index{6}, Index{11}, Index{32}})
+        for (Index k : {Index{1}, Index{7}, Index{256}, Index{300}})
+          for (int mode : {0, 1, 2})
+            for (bool tb : {false, true}) {
+              const bool ta = mode == 1, prepack = mode == 2;
+              INFO("set " << simd::isa_name(isa) << ", m " << m << ", n " << n << ", k " << k << ", op(A) "
+                          << (prepack ? "prepacked" : ta ? "Aᵀ" : "A") << ", op(B) " << (tb ? "Bᵀ" : "B"));
+              const Matrix<float> A = ta ? random<float>(k, m, gen) : random<float>(m, k, gen);
+              const Matrix<float> B = tb ? random<float>(n, k, gen) : random<float>(k, n, gen), C0 = random<float>(m, n, gen);
+              const float alpha = n % 2 == 0 ? 1.0f : -0.75f;
+              std::vector<float> packed;
+              if (prepack) {
+                packed.resize(static_cast<std::size_t>(m * k));
+                gemm_kernels::pack<float>(isa, A.data(), A.rows(), false, m, k, packed.data());
+              }
+              Matrix<float> C = C0;
+              gemm_kernels::multiply<float>(isa, ta, tb, m, n, k, alpha, A.data(), A.rows(), prepack ? packed.data() : nullptr, B.data(),
+                                            B.rows(), C.data(), C.rows());
+              CHECK(worst(C, reference(A, ta, B, tb, alpha, C0)) < bound<float>(k));
+            }
+  }
+}
+
+TEST_CASE("cosil's product kernel in double (Eigen's packets): the product within double rounding", "[nn][gemm]") {
+  std::mt19937 gen(8);
+  const Index v = gemm_kernels::vector_size<double>(simd::Isa::portable);
+  for (Index m : {v, 3 * v, 9 * v})
+    for (Index n : {Index{1}, Index{4}, Index{13}, Index{20}})
+      for (bool ta : {false, true})
+        for (bool tb : {false, true}) {
+          const Index k = 270;
+          const Matrix<double> A = ta ? random<double>(k, m, gen) : random<double>(m, k, gen);
+          const Matrix<double> B = tb ? random<double>(n, k, gen) : random<double>(k, n, gen), C0 = random<double>(m, n, gen);
+          Matrix<double> C = C0;
+          gemm_kernels::multiply<double>(simd::Isa::portable, ta, tb, m, n, k, 0.5, A.data(), A.rows(), nullptr, B.data(), B.rows(),
+                                         C.data(), m);
+          CHECK(worst(C, reference(A, ta, B, tb, 0.5, C0)) < bound<double>(k));
+        }
+}
+
+TEST_CASE("gemm in float on cosil's kernel and on Eigen's: every transposition, partial vectors of rows, beta 0 and 1", "[nn][gemm]") {
+  std::mt19937 gen(9);
+  for (bool eigen : {false, true}) {
+    set_eigen_products(eigen);
+    INFO((eigen ? "Eigen's kernel" : "cosil's kernel on ") << (eigen ? "" : simd::isa_name(simd::selected_isa<float>())));
+    for (Index m : {Index{1}, Index{3}, Index{17}, Index{37}, Index{133}})
+      for (Index n : {Index{1}, Index{7}, Index{40}})
+        for (Index k : {Index{5}, Index{260}})
+          for (bool ta : {false, true})
+            for (bool tb : {false, true})
+              for (float beta : {0.0f, 1.0f}) {
+                INFO("m " << m << ", n " << n << ", k " << k << ", ta " << ta << ", tb " << tb << ", beta " << beta);
+                const Matrix<float> A = ta ? random<float>(k, m, gen) : random<float>(m, k, gen);
+                const Matrix<float> B = tb ? random<float>(n, k, gen) : random<float>(k, n, gen);
+                const Matrix<float> C0 = random<float>(m, n, gen);
+                Matrix<float> C = C0;
+                gemm<float>(1.5f, A, ta, B, tb, beta, C, 1);
+                const Matrix<float> start = beta == 0.0f ? Matrix<float>(Matrix<float>::Zero(m, n)) : C0;
+                CHECK(worst(C, reference(A, ta, B, tb, 1.5, start)) < bound<float>(k));
+              }
+  }
+  set_eigen_products(false);
+}
+
+TEST_CASE("gemm in float: two threads (columns or rows of C split) give the one-thread result", "[nn][gemm]") {
+  // cosil's kernel sums every entry in the same order however C is split: bit for bit. (Eigen's kernel chooses
+  // its blocking from the part's shape; it is only used here where own_products is false.)
+  const bool own_kernel = own_products<float>();
+  INFO("products on " << (own_kernel ? "cosil's kernel" : "Eigen's kernel"));
+  std::mt19937 gen(10);
+  set_num_threads(2);
+  // 512 × 40 × 128: split by columns; 2,000 × 3 × 300: few columns, split by rows
+  for (const auto& [m, n, k] : {std::tuple{Index{512}, Index{40}, Index{128}}, std::tuple{Index{2000}, Index{3}, Index{300}}})
+    for (bool ta : {false, true}) {
+      const Matrix<float> A = ta ? random<float>(k, m, gen) : random<float>(m, k, gen), B = random<float>(k, n, gen);
+      Matrix<float> one(m, n), two(m, n);
+      gemm<float>(1.0f, A, ta, B, false, 0.0f, one, 1);
+      gemm<float>(1.0f, A, ta, B, false, 0.0f, two, 2);
+      if (own_kernel) CHECK(one == two);
+      else CHECK(worst(two, reference(A, ta, B, false, 1.0, Matrix<float>(Matrix<float>::Zero(m, n)))) < bound<float>(k));
+    }
+  set_num_threads(1);
+}
+
+TEST_CASE("PackedLhs::multiply: op(A)·B on cosil's kernel and on Eigen's", "[nn][gemm]") {
+  std::mt19937 gen(11);
+  for (bool eigen : {false, true}) {
+    set_eigen_products(eigen);
+    for (bool trans : {false, true})
+      // 512 × 128 (W_hh of a 128-unit LSTM) times a batch of 32 and of 5 columns; 35 rows: not whole vectors
+      for (const auto& [m, k] : {std::pair{Index{512}, Index{128}}, std::pair{Index{35}, Index{20}}})
+        for (Index n : {Index{32}, Index{5}}) {
+          INFO((eigen ? "Eigen's kernel" : "cosil's kernel") << ", op(A) " << (trans ? "Aᵀ" : "A") << ", m " << m << ", n " << n);
+          const Matrix<float> A = trans ? random<float>(k, m, gen) : random<float>(m, k, gen), B = random<float>(k, n, gen),
+                              C0 = random<float>(m, n, gen);
+          PackedLhs<float> packed;
+          packed.pack(A, trans);
+          Matrix<float> C = C0;
+          packed.multiply(2.0f, B, 1.0f, C);
+          CHECK(worst(C, reference(A, trans, B, false, 2.0, C0)) < bound<float>(k));
+          if (!eigen) {  // the same sums as gemm()'s, in the same order
+            Matrix<float> G = C0;
+            gemm<float>(2.0f, A, trans, B, false, 1.0f, G, 1);
+            CHECK(C == G);
+          }
+        }
+  }
+  set_eigen_products(false);
+}
