@@ -4,12 +4,13 @@
 // on every call, and the update must not allocate (architecture.md, performance rules). This wrapper calls
 // Eigen's own blocked GEMM kernel (the one `operator*` ends in) with packing buffers that belong to the
 // calling thread and only ever grow, and splits large products by columns of C over the engine's thread pool.
-// op(X) is X or Xᵀ; a transposed operand is read in place (no copy). beta is 0 (overwrite) or 1 (accumulate).
+// op(X) is X or Xᵀ; Eigen's kernel reads a transposed operand in place, cosil's copies op(A) block by block into
+// its tiles' order (gemm_tiles.hpp) and reads op(B) in place. beta is 0 (overwrite) or 1 (accumulate).
 //
 // float products run on cosil's own kernel (cosil/nn/gemm_kernels.hpp) for the CPU's widest instruction set,
 // chosen once per process (simd::selected_isa): in a plain Release build on x86-64, whose Eigen kernel is SSE2, it
 // runs AVX-512 or AVX2 code; under -march=native it is compiled for the same vectors as Eigen's and measured
-// 1.3–1.4× faster on the update's products (docs/performance.md). It takes whole vectors of rows; the last m mod 8
+// 1.25–1.5× faster on the update's products (docs/performance.md). It takes whole vectors of rows; the last m mod 8
 // (or 16) rows of a product, double (the finite-difference tests) and `set_eigen_products(true)` use Eigen's.
 #pragma once
 
