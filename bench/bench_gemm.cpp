@@ -83,7 +83,7 @@ int gemm_main(int argc, char** argv) {
           nn::detail::eigen_gemm(s.ta, s.tb, s.m, s.n, s.k, 1.0f, A.data(), A.rows(), B.data(), B.rows(), C.data(), C.rows());
           return;
         }
-        nn::gemm_kernels::multiply<float>(isa, s.ta, s.tb, whole, s.n, s.k, 1.0f, A.data(), A.rows(), nullptr, B.data(), B.rows(), C.data(),
+        nn::gemm_kernels::multiply<float>(isa, true, s.ta, s.tb, whole, s.n, s.k, 1.0f, A.data(), A.rows(), nullptr, B.data(), B.rows(), C.data(),
                                           C.rows());
         if (whole < s.m)
           nn::detail::eigen_gemm(s.ta, s.tb, s.m - whole, s.n, s.k, 1.0f, s.ta ? A.data() + whole * A.rows() : A.data() + whole,

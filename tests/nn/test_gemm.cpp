@@ -43,7 +43,13 @@ double bound(Index k) {
 /// max over entries of |got − want| / (magnitude + 1): in units of the entry's scale.
 template <class S>
 double worst(const Matrix<S>& got, const std::pair<Eigen::MatrixXd, Eigen::MatrixXd>& want) {
+  if (!got.allFinite()) return std::numeric_limits<double>::infinity();  // maxCoeff may skip a NaN
   return ((got.template cast<double>() - want.first).cwiseAbs().array() / (want.second.array() + 1.0)).maxCoeff();
+}
+
+/// A matrix of NaNs: C for a product with beta = 0, which must write every entry without reading it.
+Matrix<float> nans(Index rows, Index cols) {
+  return Matrix<float>::Constant(rows, cols, std::numeric_limits<float>::quiet_NaN());
 }
 
 std::vector<simd::Isa> runnable_sets() {
@@ -61,28 +67,31 @@ TEST_CASE("cosil's product kernel on every instruction set this CPU runs: the pr
     const Index v = gemm_kernels::vector_size<float>(isa);
     // rows: every tile height and the 256-row blocks; columns: every strip width and their combinations, read in
     // place (< 16) and packed; depth: one step, a partial block, exactly one block, across blocks; op(A) in place,
-    // transposed (packed) and prepacked.
+    // transposed (packed) and prepacked; C added to (beta 1) or only written (beta 0: C starts as NaNs).
     for (Index m : {v, 2 * v, 3 * v, 4 * v, 7 * v, 17 * v})
       for (Index n : {Index{1}, Index{2}, Index{3}, Index{5}, Index{6}, Index{11}, Index{32}})
         for (Index k : {Index{1}, Index{7}, Index{256}, Index{300}})
           for (int mode : {0, 1, 2})
-            for (bool tb : {false, true}) {
-              const bool ta = mode == 1, prepack = mode == 2;
-              INFO("set " << simd::isa_name(isa) << ", m " << m << ", n " << n << ", k " << k << ", op(A) "
-                          << (prepack ? "prepacked" : ta ? "Aᵀ" : "A") << ", op(B) " << (tb ? "Bᵀ" : "B"));
-              const Matrix<float> A = ta ? random<float>(k, m, gen) : random<float>(m, k, gen);
-              const Matrix<float> B = tb ? random<float>(n, k, gen) : random<float>(k, n, gen), C0 = random<float>(m, n, gen);
-              const float alpha = n % 2 == 0 ? 1.0f : -0.75f;
-              std::vector<float> packed;
-              if (prepack) {
-                packed.resize(static_cast<std::size_t>(m * k));
-                gemm_kernels::pack<float>(isa, A.data(), A.rows(), false, m, k, packed.data());
+            for (bool tb : {false, true})
+              for (bool accumulate : {true, false}) {
+                const bool ta = mode == 1, prepack = mode == 2;
+                INFO("set " << simd::isa_name(isa) << ", m " << m << ", n " << n << ", k " << k << ", op(A) "
+                            << (prepack ? "prepacked" : ta ? "Aᵀ" : "A") << ", op(B) " << (tb ? "Bᵀ" : "B") << ", beta "
+                            << accumulate);
+                const Matrix<float> A = ta ? random<float>(k, m, gen) : random<float>(m, k, gen);
+                const Matrix<float> B = tb ? random<float>(n, k, gen) : random<float>(k, n, gen), C0 = random<float>(m, n, gen);
+                const float alpha = n % 2 == 0 ? 1.0f : -0.75f;
+                std::vector<float> packed;
+                if (prepack) {
+                  packed.resize(static_cast<std::size_t>(m * k));
+                  gemm_kernels::pack<float>(isa, A.data(), A.rows(), false, m, k, packed.data());
+                }
+                Matrix<float> C = accumulate ? C0 : nans(m, n);
+                gemm_kernels::multiply<float>(isa, accumulate, ta, tb, m, n, k, alpha, A.data(), A.rows(), prepack ? packed.data() : nullptr,
+                                              B.data(), B.rows(), C.data(), C.rows());
+                const Matrix<float> start = accumulate ? C0 : Matrix<float>(Matrix<float>::Zero(m, n));
+                CHECK(worst(C, reference(A, ta, B, tb, alpha, start)) < bound<float>(k));
               }
-              Matrix<float> C = C0;
-              gemm_kernels::multiply<float>(isa, ta, tb, m, n, k, alpha, A.data(), A.rows(), prepack ? packed.data() : nullptr, B.data(),
-                                            B.rows(), C.data(), C.rows());
-              CHECK(worst(C, reference(A, ta, B, tb, alpha, C0)) < bound<float>(k));
-            }
   }
 }
 
@@ -97,7 +106,7 @@ TEST_CASE("cosil's product kernel in double (Eigen's packets): the product withi
           const Matrix<double> A = ta ? random<double>(k, m, gen) : random<double>(m, k, gen);
           const Matrix<double> B = tb ? random<double>(n, k, gen) : random<double>(k, n, gen), C0 = random<double>(m, n, gen);
           Matrix<double> C = C0;
-          gemm_kernels::multiply<double>(simd::Isa::portable, ta, tb, m, n, k, 0.5, A.data(), A.rows(), nullptr, B.data(), B.rows(),
+          gemm_kernels::multiply<double>(simd::Isa::portable, true, ta, tb, m, n, k, 0.5, A.data(), A.rows(), nullptr, B.data(), B.rows(),
                                          C.data(), m);
           CHECK(worst(C, reference(A, ta, B, tb, 0.5, C0)) < bound<double>(k));
         }
@@ -118,11 +127,28 @@ TEST_CASE("gemm in float on cosil's kernel and on Eigen's: every transposition, 
                 const Matrix<float> A = ta ? random<float>(k, m, gen) : random<float>(m, k, gen);
                 const Matrix<float> B = tb ? random<float>(n, k, gen) : random<float>(k, n, gen);
                 const Matrix<float> C0 = random<float>(m, n, gen);
-                Matrix<float> C = C0;
+                Matrix<float> C = beta == 0.0f ? nans(m, n) : C0;  // beta 0: every entry written, none read
                 gemm<float>(1.5f, A, ta, B, tb, beta, C, 1);
                 const Matrix<float> start = beta == 0.0f ? Matrix<float>(Matrix<float>::Zero(m, n)) : C0;
                 CHECK(worst(C, reference(A, ta, B, tb, 1.5, start)) < bound<float>(k));
               }
+  }
+  set_eigen_products(false);
+}
+
+TEST_CASE("gemm: beta 0 with no depth gives zeros; a beta other than 0 or 1 is refused, naming it", "[nn][gemm]") {
+  std::mt19937 gen(12);
+  for (bool eigen : {false, true}) {
+    set_eigen_products(eigen);
+    const Matrix<float> A(40, 0), B(0, 9);
+    Matrix<float> C = nans(40, 9);
+    gemm<float>(1.0f, A, false, B, false, 0.0f, C, 1);
+    CHECK(C == Matrix<float>::Zero(40, 9));
+    const Matrix<float> A2 = random<float>(40, 5, gen), B2 = random<float>(5, 9, gen);
+    CHECK_THROWS_WITH(gemm<float>(1.0f, A2, false, B2, false, 0.5f, C, 1), Catch::Contains("beta is 0.5"));
+    PackedLhs<float> packed;
+    packed.pack(A2, false);
+    CHECK_THROWS_WITH(packed.multiply(1.0f, B2, 2.0f, C), Catch::Contains("beta is 2"));
   }
   set_eigen_products(false);
 }
@@ -163,11 +189,19 @@ TEST_CASE("PackedLhs::multiply: op(A)·B on cosil's kernel and on Eigen's", "[nn
           Matrix<float> C = C0;
           packed.multiply(2.0f, B, 1.0f, C);
           CHECK(worst(C, reference(A, trans, B, false, 2.0, C0)) < bound<float>(k));
+          Matrix<float> D = nans(m, n);  // beta 0: written, not read
+          packed.multiply(2.0f, B, 0.0f, D);
+          CHECK(worst(D, reference(A, trans, B, false, 2.0, Matrix<float>(Matrix<float>::Zero(m, n)))) < bound<float>(k));
           if (!eigen) {  // the same sums as gemm()'s, in the same order
             Matrix<float> G = C0;
             gemm<float>(2.0f, A, trans, B, false, 1.0f, G, 1);
             CHECK(C == G);
           }
+          // multiply_packed reads Eigen's panels: refused after pack(), which packed for cosil's kernel
+          std::vector<float> panel(static_cast<std::size_t>(k * n) + 64, 0.0f);
+          if (!eigen) CHECK_THROWS_WITH(packed.multiply_packed(1.0f, panel.data(), n, C.data(), m), Catch::Contains("pack_for_packed_rhs"));
+          packed.pack_for_packed_rhs(A, trans);
+          CHECK_NOTHROW(packed.multiply_packed(1.0f, panel.data(), n, C.data(), m));
         }
   }
   set_eigen_products(false);

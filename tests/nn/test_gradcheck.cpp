@@ -61,6 +61,22 @@ TEST_CASE("Linear: finite differences", "[nn][gradcheck]") {
   });
 }
 
+TEST_CASE("add_row_sums (the bias gradients): every column counted once, for widths around its steps of four", "[nn]") {
+  Rng rng(13);
+  for (Index n = 0; n <= 9; ++n) {
+    INFO(n << " columns");
+    const M G = random_matrix(5, n, rng);
+    M sum = random_matrix(5, 1, rng);
+    M want = sum;
+    for (Index j = 0; j < n; ++j)
+      for (Index i = 0; i < 5; ++i) want(i, 0) += G(i, j);
+    add_row_sums<double>(G, sum);
+    CHECK((sum - want).cwiseAbs().maxCoeff() <= 1e-12);
+  }
+  M wrong(4, 1);
+  CHECK_THROWS_WITH(add_row_sums<double>(M(5, 3), wrong), Catch::Contains("row sums has shape 4x1, expected 5x1"));
+}
+
 TEST_CASE("ReLU and Tanh: finite differences of the activations", "[nn][gradcheck]") {
   Rng rng(12);
   M Z = random_matrix(4, 6, rng), C = random_matrix(4, 6, rng), Y(4, 6), G(4, 6);

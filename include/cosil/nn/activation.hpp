@@ -24,9 +24,16 @@ struct ReLU {
     Z = Z.cwiseMax(S(0));
   }
   /// dZ ← dZ·[Y > 0] (dZ holds dY on entry). PyTorch's ReLU backward also passes no gradient at 0.
+  /// A plain loop, which the compiler turns into compares and masks: Eigen 3.4's select() is not vectorised and
+  /// branched on every entry, mispredicting half the time (measured 9 % of a Car-Flag update, docs/performance.md).
   template <class S>
   static void backward(const ConstRef<S>& Y, MutRef<S> dZ) {
-    dZ = (Y.array() > S(0)).select(dZ, S(0));
+    require_shape(dZ, Y.rows(), Y.cols(), "ReLU gradient");
+    for (Index j = 0; j < Y.cols(); ++j) {
+      const S* y = Y.col(j).data();
+      S* d = dZ.col(j).data();
+      for (Index i = 0; i < Y.rows(); ++i) d[i] = y[i] > S(0) ? d[i] : S(0);
+    }
   }
 };
 

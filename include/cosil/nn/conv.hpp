@@ -157,7 +157,7 @@ class Conv2d {
         if (relu) y = y.cwiseMax(S(0));
       }
     };
-    if (ws.channel_tile == 0) ws.packed_weight.pack(ws.weight, false);
+    if (ws.channel_tile == 0) ws.packed_weight.pack_for_packed_rhs(ws.weight, false);
     thread_pool().run(parts, part);
   }
 
@@ -228,13 +228,13 @@ class Conv2d {
           const Index cols = std::min(block, s1 * positions - c0);
           if (mask) apply_mask(c0, cols);
           const Eigen::Map<const Matrix<S>> dy(dY + c0 * oc, oc, cols);
-          w.dbias.col(0) += dy.rowwise().sum();
+          add_row_sums<S>(dy, w.dbias);
           if (tile > 0) {
             weight_gradient_implicit(ws, dY, c0, cols, w.dweight.data());
             continue;
           }
           // dW += dY_block · P_blockᵀ: the block's dY is the packed left operand, Pᵀ (cols × ckk) the right one
-          w.lhs.pack(dy, false);
+          w.lhs.pack_for_packed_rhs(dy, false);
           pack_patches_transposed(ws, c0, cols, w.panels);
           w.lhs.multiply_packed(S(1), w.panels.data(), ckk, w.dweight.data(), oc);
         }

@@ -77,25 +77,8 @@ struct Shape {
 
 }  // namespace cosil::nn::conv_kernels
 
-namespace cosil::nn::simd {
-namespace portable {
-#include "cosil/nn/conv_tiles.hpp"
-}  // namespace portable
-#ifdef COSIL_ISA_DISPATCH
-namespace avx2 {
-#pragma GCC push_options
-#pragma GCC target("avx2,fma")
-#include "cosil/nn/conv_tiles.hpp"
-#pragma GCC pop_options
-}  // namespace avx2
-namespace avx512 {
-#pragma GCC push_options
-#pragma GCC target("avx512f")
-#include "cosil/nn/conv_tiles.hpp"
-#pragma GCC pop_options
-}  // namespace avx512
-#endif
-}  // namespace cosil::nn::simd
+#define COSIL_SIMD_TILES "cosil/nn/conv_tiles.hpp"
+#include "cosil/nn/simd_tiles.hpp"
 
 namespace cosil::nn::conv_kernels {
 

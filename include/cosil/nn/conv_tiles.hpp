@@ -1,7 +1,7 @@
 // cosil/nn/conv_tiles.hpp — the three implicit-GEMM tiles of cosil/nn/conv_kernels.hpp, written once for every
-// instruction set. Included several times on purpose (no include guard): conv_kernels.hpp includes it inside each
-// namespace of cosil/nn/simd.hpp (which defines `Vec`, `isa` and `supports` there), in a region compiled for that
-// namespace's target. Nothing else may include it.
+// instruction set. Included several times on purpose (no include guard): conv_kernels.hpp compiles it through
+// cosil/nn/simd_tiles.hpp inside each namespace of cosil/nn/simd.hpp (which defines `Vec`, `isa` and `supports`
+// there), in a region compiled for that namespace's target. Nothing else may include it.
 
 /// This instruction set's convolution kernels, as one type that Conv2d is handed at run time
 /// (conv_kernels::with_kernels).

@@ -110,20 +110,28 @@ void eigen_gemm(bool ta, bool tb, Index m, Index n, Index k, S alpha, const S* a
   else gemm_kernel<S, true, true>(m, n, k, alpha, a, lda, b, ldb, c, ldc);
 }
 
-/// Single-threaded C(m×n) += alpha·op(A)·op(B): on cosil's kernel for the CPU's widest set (own_products: float,
-/// whole vectors of rows), on Eigen's for the rest.
+/// C (m × n, column stride ldc) = 0.
 template <class S>
-void gemm_dispatch(bool ta, bool tb, Index m, Index n, Index k, S alpha, const S* a, Index lda, const S* b,
-                   Index ldb, S* c, Index ldc) {
+void zero(Index m, Index n, S* c, Index ldc) {
+  for (Index j = 0; j < n; ++j) std::fill_n(c + j * ldc, m, S(0));
+}
+
+/// Single-threaded C(m×n) = alpha·op(A)·op(B) + beta·C, beta 1 (accumulate) or 0: on cosil's kernel for the CPU's
+/// widest set (own_products: float, whole vectors of rows; it writes C without reading it when beta is 0), on
+/// Eigen's for the rest (which only accumulates: its rows of C are zeroed first).
+template <class S>
+void gemm_dispatch(bool accumulate, bool ta, bool tb, Index m, Index n, Index k, S alpha, const S* a, Index lda,
+                   const S* b, Index ldb, S* c, Index ldc) {
   if (own_products<S>()) {
     const simd::Isa isa = simd::selected_isa<S>();
     const Index whole = m - m % gemm_kernels::vector_size<S>(isa);
-    if (whole > 0) gemm_kernels::multiply<S>(isa, ta, tb, whole, n, k, alpha, a, lda, nullptr, b, ldb, c, ldc);
+    if (whole > 0) gemm_kernels::multiply<S>(isa, accumulate, ta, tb, whole, n, k, alpha, a, lda, nullptr, b, ldb, c, ldc);
     if (whole == m) return;
     a += ta ? whole * lda : whole;
     c += whole;
     m -= whole;
   }
+  if (!accumulate) zero(m, n, c, ldc);
   eigen_gemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, c, ldc);
 }
 
@@ -144,8 +152,12 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
   if (k != kb || C.rows() != m || C.cols() != n)
     throw Error(cosil::detail::concat("gemm: op(A) is ", m, "x", k, ", op(B) is ", kb, "x", n, ", C is ",
                                       C.rows(), "x", C.cols()));
-  if (beta == S(0)) C.setZero();
-  if (m == 0 || n == 0 || k == 0) return;
+  if (beta != S(0) && beta != S(1)) throw Error(cosil::detail::concat("gemm: beta is ", beta, "; it must be 0 (overwrite C) or 1 (add to C)"));
+  const bool accumulate = beta == S(1);
+  if (m == 0 || n == 0 || k == 0) {
+    if (!accumulate) C.setZero();
+    return;
+  }
   COSIL_COUNT_MADDS(m, n, k);
   const S* a = A.data();
   const S* b = B.data();
@@ -158,7 +170,7 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
     auto part = [&](int p) {
       const Index j0 = split_begin(n, parts, p), j1 = split_begin(n, parts, p + 1);
       const S* bj = trans_b ? b + j0 : b + j0 * ldb;
-      detail::gemm_dispatch(trans_a, trans_b, m, j1 - j0, k, alpha, a, lda, bj, ldb, c + j0 * ldc, ldc);
+      detail::gemm_dispatch(accumulate, trans_a, trans_b, m, j1 - j0, k, alpha, a, lda, bj, ldb, c + j0 * ldc, ldc);
     };
     thread_pool().run(parts, part);
   } else if (parts > 1 && m >= 16 * parts) {
@@ -167,49 +179,56 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
     auto part = [&](int p) {
       const Index i0 = split_begin(m / 16, parts, p) * 16, i1 = p + 1 == parts ? m : split_begin(m / 16, parts, p + 1) * 16;
       const S* ai = trans_a ? a + i0 * lda : a + i0;
-      detail::gemm_dispatch(trans_a, trans_b, i1 - i0, n, k, alpha, ai, lda, b, ldb, c + i0, ldc);
+      detail::gemm_dispatch(accumulate, trans_a, trans_b, i1 - i0, n, k, alpha, ai, lda, b, ldb, c + i0, ldc);
     };
     thread_pool().run(parts, part);
   } else {
-    detail::gemm_dispatch(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, c, ldc);
+    detail::gemm_dispatch(accumulate, trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, c, ldc);
   }
 }
 
-/// A left operand packed once into the GEMM kernels' formats, for products repeated with many small right
-/// operands: the recurrent product W_hh·h_{t-1} of every time step (and W_hhᵀ·δ in the backward pass). A product
-/// that packed it would repack the 512 × 128 weight at every step — as much memory traffic as the step's
-/// arithmetic. Packed for Eigen's kernel (multiply_packed, Conv2d's packed path) and, where products run on
-/// cosil's (own_products), for it too: `multiply` then runs there, as gemm() would. `multiply` is thread-safe
-/// (read-only on the packed panels), so the threads of a time loop share one PackedLhs.
+/// A left operand packed once into a GEMM kernel's format, for products repeated with many small right operands:
+/// the recurrent product W_hh·h_{t-1} of every time step (and W_hhᵀ·δ in the backward pass). A product that packed
+/// it would repack the 512 × 128 weight at every step — as much memory traffic as the step's arithmetic.
+/// `pack` prepares `multiply`, on the kernel gemm() uses (cosil's where own_products, else Eigen's);
+/// `pack_for_packed_rhs` prepares `multiply_packed`, Eigen's kernel on a right operand already in Eigen's panel
+/// format (Conv2d's packed path). Both multiplies are thread-safe (read-only on the packed panels), so the threads
+/// of a time loop share one PackedLhs.
 template <class S>
 class PackedLhs {
  public:
-  /// Packs op(A) = A (trans = false) or Aᵀ (m × k).
+  /// Packs op(A) = A (trans = false) or Aᵀ (m × k) for `multiply`.
   void pack(const ConstRef<S>& A, bool trans) {
-    m_ = trans ? A.cols() : A.rows();
-    k_ = trans ? A.rows() : A.cols();
-    if (block_.size() < static_cast<std::size_t>(m_ * k_ + 64)) block_.resize(static_cast<std::size_t>(m_ * k_ + 64));
-    if (trans) pack_impl<Eigen::RowMajor>(A);
-    else pack_impl<Eigen::ColMajor>(A);
-    // Where gemm() runs on cosil's kernel, `multiply` does too: op(A)'s whole vectors of rows packed for it, the
-    // last m mod 8 (or 16) rows kept column-major for Eigen's kernel.
+    set_shape(A, trans);
     own_ = own_products<S>();
-    if (own_) {
-      isa_ = simd::selected_isa<S>();
-      whole_ = m_ - m_ % gemm_kernels::vector_size<S>(isa_);
-      if (own_block_.size() < static_cast<std::size_t>(m_ * k_)) own_block_.resize(static_cast<std::size_t>(m_ * k_));
-      gemm_kernels::pack<S>(isa_, A.data(), A.outerStride(), trans, whole_, k_, own_block_.data());
-      Eigen::Map<Matrix<S>> rest(own_block_.data() + whole_ * k_, m_ - whole_, k_);
-      if (trans) rest = A.rightCols(m_ - whole_).transpose();
-      else rest = A.bottomRows(m_ - whole_);
+    if (!own_) {
+      pack_eigen(A, trans);
+      return;
     }
+    // op(A)'s whole vectors of rows packed for cosil's kernel, the last m mod 8 (or 16) rows kept column-major for
+    // Eigen's kernel, as gemm() splits a product.
+    eigen_packed_ = false;
+    isa_ = simd::selected_isa<S>();
+    whole_ = m_ - m_ % gemm_kernels::vector_size<S>(isa_);
+    if (own_block_.size() < static_cast<std::size_t>(m_ * k_)) own_block_.resize(static_cast<std::size_t>(m_ * k_));
+    gemm_kernels::pack<S>(isa_, A.data(), A.outerStride(), trans, whole_, k_, own_block_.data());
+    Eigen::Map<Matrix<S>> rest(own_block_.data() + whole_ * k_, m_ - whole_, k_);
+    if (trans) rest = A.rightCols(m_ - whole_).transpose();
+    else rest = A.bottomRows(m_ - whole_);
+  }
+  /// Packs op(A) in Eigen's panel format for `multiply_packed`.
+  void pack_for_packed_rhs(const ConstRef<S>& A, bool trans) {
+    set_shape(A, trans);
+    own_ = false;
+    pack_eigen(A, trans);
   }
   Index rows() const { return m_; }
   Index depth() const { return k_; }
 
-  /// C (m × n) += alpha·op(A)·B for a right operand already packed in the kernel's panel format (rhs_panel_width
-  /// below describes it); runs on the calling thread.
+  /// C (m × n) += alpha·op(A)·B for a right operand already packed in Eigen's panel format (rhs_panel_width below
+  /// describes it), after pack_for_packed_rhs; runs on the calling thread.
   void multiply_packed(S alpha, const S* packed_rhs, Index n, S* c, Index ldc) const {
+    if (!eigen_packed_) throw Error("PackedLhs::multiply_packed: op(A) was packed by pack(), not pack_for_packed_rhs()");
     if (n == 0 || m_ == 0 || k_ == 0) return;
     COSIL_COUNT_MADDS(m_, n, k_);
     using Traits = Eigen::internal::gebp_traits<S, S>;
@@ -222,19 +241,25 @@ class PackedLhs {
   void multiply(S alpha, const ConstRef<S>& B, S beta, MutRef<S> C) const {
     if (B.rows() != k_ || C.rows() != m_ || C.cols() != B.cols())
       throw Error(cosil::detail::concat("PackedLhs: op(A) is ", m_, "x", k_, ", B is ", B.rows(), "x", B.cols(), ", C is ", C.rows(), "x", C.cols()));
-    if (beta == S(0)) C.setZero();
+    if (beta != S(0) && beta != S(1)) throw Error(cosil::detail::concat("PackedLhs: beta is ", beta, "; it must be 0 or 1"));
     const Index n = B.cols();
-    if (n == 0 || m_ == 0 || k_ == 0) return;
-    COSIL_COUNT_MADDS(m_, n, k_);
-    if (own_) {
-      if (whole_ > 0)
-        gemm_kernels::multiply<S>(isa_, false, false, whole_, n, k_, alpha, nullptr, 0, own_block_.data(), B.data(), B.outerStride(),
-                                  C.data(), C.outerStride());
-      if (whole_ < m_)
-        detail::eigen_gemm(false, false, m_ - whole_, n, k_, alpha, own_block_.data() + whole_ * k_, m_ - whole_, B.data(),
-                           B.outerStride(), C.data() + whole_, C.outerStride());
+    if (n == 0 || m_ == 0 || k_ == 0) {
+      if (beta == S(0)) C.setZero();
       return;
     }
+    COSIL_COUNT_MADDS(m_, n, k_);
+    if (own_) {  // C is written, not read, where beta is 0 (as in gemm())
+      if (whole_ > 0)
+        gemm_kernels::multiply<S>(isa_, beta == S(1), false, false, whole_, n, k_, alpha, nullptr, 0, own_block_.data(), B.data(),
+                                  B.outerStride(), C.data(), C.outerStride());
+      if (whole_ < m_) {
+        if (beta == S(0)) detail::zero(m_ - whole_, n, C.data() + whole_, C.outerStride());
+        detail::eigen_gemm(false, false, m_ - whole_, n, k_, alpha, own_block_.data() + whole_ * k_, m_ - whole_, B.data(),
+                           B.outerStride(), C.data() + whole_, C.outerStride());
+      }
+      return;
+    }
+    if (beta == S(0)) C.setZero();
     using Traits = Eigen::internal::gebp_traits<S, S>;
     using RhsMapper = Eigen::internal::const_blas_data_mapper<S, Index, Eigen::ColMajor>;
     using ResMapper = Eigen::internal::blas_data_mapper<S, Index, Eigen::ColMajor, Eigen::Unaligned, 1>;
@@ -247,6 +272,16 @@ class PackedLhs {
   }
 
  private:
+  void set_shape(const ConstRef<S>& A, bool trans) {
+    m_ = trans ? A.cols() : A.rows();
+    k_ = trans ? A.rows() : A.cols();
+  }
+  void pack_eigen(const ConstRef<S>& A, bool trans) {
+    if (block_.size() < static_cast<std::size_t>(m_ * k_ + 64)) block_.resize(static_cast<std::size_t>(m_ * k_ + 64));
+    if (trans) pack_impl<Eigen::RowMajor>(A);
+    else pack_impl<Eigen::ColMajor>(A);
+    eigen_packed_ = true;
+  }
   template <int Order>
   void pack_impl(const ConstRef<S>& A) {
     using Traits = Eigen::internal::gebp_traits<S, S>;
@@ -257,7 +292,8 @@ class PackedLhs {
 
   std::vector<S, Eigen::aligned_allocator<S>> block_;  // Eigen's panel format (multiply_packed; multiply on Eigen's kernel)
   std::vector<S, Eigen::aligned_allocator<S>> own_block_;  // cosil's kernel's packing of op(A), then its last rows column-major
-  bool own_ = false;  // multiply on cosil's kernel (own_products when packed), else Eigen's on block_
+  bool own_ = false;           // multiply on cosil's kernel (own_products when packed), else Eigen's on block_
+  bool eigen_packed_ = false;  // block_ holds the last packed op(A)
   simd::Isa isa_ = simd::Isa::portable;
   Index m_ = 0, k_ = 0, whole_ = 0;
 };

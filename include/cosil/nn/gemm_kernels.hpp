@@ -23,25 +23,8 @@
 #include "cosil/nn/simd.hpp"
 #include "cosil/nn/types.hpp"
 
-namespace cosil::nn::simd {
-namespace portable {
-#include "cosil/nn/gemm_tiles.hpp"
-}  // namespace portable
-#ifdef COSIL_ISA_DISPATCH
-namespace avx2 {
-#pragma GCC push_options
-#pragma GCC target("avx2,fma")
-#include "cosil/nn/gemm_tiles.hpp"
-#pragma GCC pop_options
-}  // namespace avx2
-namespace avx512 {
-#pragma GCC push_options
-#pragma GCC target("avx512f")
-#include "cosil/nn/gemm_tiles.hpp"
-#pragma GCC pop_options
-}  // namespace avx512
-#endif
-}  // namespace cosil::nn::simd
+#define COSIL_SIMD_TILES "cosil/nn/gemm_tiles.hpp"
+#include "cosil/nn/simd_tiles.hpp"
 
 namespace cosil::nn::gemm_kernels {
 
@@ -71,15 +54,16 @@ decltype(auto) with_kernels(simd::Isa isa, F&& f) {
   return f(simd::portable::GemmKernels{});
 }
 
-/// C (m × n) += alpha·op(A)·op(B) on `isa`'s kernel, m a multiple of vector_size<S>(isa). op(A) = A or Aᵀ
-/// (trans_a; A with column stride lda), or, when `prepacked` is not null, op(A) as `pack` wrote it (a and lda are
-/// then not read); op(B) = B or Bᵀ (trans_b), read in place.
+/// C (m × n) = alpha·op(A)·op(B) + beta·C on `isa`'s kernel, beta 1 (accumulate) or 0 (C only written, never
+/// read), m a multiple of vector_size<S>(isa). op(A) = A or Aᵀ (trans_a; A with column stride lda), or, when
+/// `prepacked` is not null, op(A) as `pack` wrote it (a and lda are then not read); op(B) = B or Bᵀ (trans_b),
+/// read in place.
 template <class S>
-void multiply(simd::Isa isa, bool trans_a, bool trans_b, Index m, Index n, Index k, S alpha, const S* a, Index lda,
-              const S* prepacked, const S* b, Index ldb, S* c, Index ldc) {
+void multiply(simd::Isa isa, bool accumulate, bool trans_a, bool trans_b, Index m, Index n, Index k, S alpha, const S* a,
+              Index lda, const S* prepacked, const S* b, Index ldb, S* c, Index ldc) {
   with_kernels<S>(isa, [&]<class K>(K) {
-    if (trans_b) K::template multiply<S, true>(m, n, k, alpha, a, lda, trans_a, prepacked, b, ldb, c, ldc);
-    else K::template multiply<S, false>(m, n, k, alpha, a, lda, trans_a, prepacked, b, ldb, c, ldc);
+    if (trans_b) K::template multiply<S, true>(accumulate, m, n, k, alpha, a, lda, trans_a, prepacked, b, ldb, c, ldc);
+    else K::template multiply<S, false>(accumulate, m, n, k, alpha, a, lda, trans_a, prepacked, b, ldb, c, ldc);
   });
 }
 

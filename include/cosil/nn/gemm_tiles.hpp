@@ -1,9 +1,9 @@
 // cosil/nn/gemm_tiles.hpp — the matrix product's micro-kernel and its blocking (cosil/nn/gemm_kernels.hpp), written
-// once for every instruction set. Included several times on purpose (no include guard): gemm_kernels.hpp includes
-// it inside each namespace of cosil/nn/simd.hpp (which defines `Vec` there), in a region compiled for that
-// namespace's target. Nothing else may include it.
+// once for every instruction set. Included several times on purpose (no include guard): gemm_kernels.hpp compiles
+// it through cosil/nn/simd_tiles.hpp inside each namespace of cosil/nn/simd.hpp (which defines `Vec` there), in a
+// region compiled for that namespace's target. Nothing else may include it.
 
-/// This instruction set's matrix product C += alpha·op(A)·op(B), for m a whole number of vectors.
+/// This instruction set's matrix product C = alpha·op(A)·op(B) (+ C), for m a whole number of vectors.
 struct GemmKernels {
   /// Vectors of rows per tile: 4 with 32 registers (4 × 6 accumulators + 4 rows of A + a broadcast = 29),
   /// else 2 (2 × 6 + 2 + 1 = 15).
@@ -16,12 +16,13 @@ struct GemmKernels {
   static constexpr Index depth_block = 256;
   static constexpr Index row_block = 256;
 
-  /// C[:, j] += alpha·Σ_q a[:, q]·op(B)[q, j] over q < k, for MP vectors of rows × NP columns.
+  /// C[:, j] += alpha·Σ_q a[:, q]·op(B)[q, j] over q < k, for MP vectors of rows × NP columns; with `add` false,
+  /// C[:, j] = alpha·Σ… (C is not read: a product with beta = 0 needs no zeroing pass over C first).
   /// a: op(A), column-major, at the tile's first row (column stride lda). b: op(B) at (q = 0, the tile's first
   /// column), read in place — op(B)[q, j] = b[j·ldb + q] (TB false) or b[q·ldb + j] (TB true: op(B) = Bᵀ, whose
   /// NP values of one q are consecutive). c: C at the tile's corner (column stride ldc).
   template <class S, int MP, int NP, bool TB>
-  static void tile(const S* a, Index lda, const S* b, Index ldb, Index k, S alpha, S* c, Index ldc) {
+  static void tile(const S* a, Index lda, const S* b, Index ldb, Index k, S alpha, bool add, S* c, Index ldc) {
     using V = Vec<S>;
     using P = typename V::Type;
     constexpr int ps = V::size;
@@ -49,11 +50,12 @@ struct GemmKernels {
         }
       }
     }
-    const P al = V::broadcast(alpha);
+    // fma(acc, alpha, +0) rounds as a store after zeroing C would (−0 included), so `add` false changes no bit
+    const P al = V::broadcast(alpha), zero = V::broadcast(S(0));
     for (int j = 0; j < NP; ++j)
       for (int p = 0; p < MP; ++p) {
         S* cj = c + j * ldc + p * ps;
-        V::store(cj, V::fma(acc[p][j], al, V::load(cj)));
+        V::store(cj, V::fma(acc[p][j], al, add ? V::load(cj) : zero));
       }
   }
 
@@ -99,18 +101,19 @@ struct GemmKernels {
   /// The tiles of one strip of NP columns over mc rows: op(A) packed (ap, as pack_block writes it) or, when ap is
   /// null, read in place (a, column stride lda).
   template <class S, int NP, bool TB>
-  static void strip(Index mc, Index kc, S alpha, const S* ap, const S* a, Index lda, const S* b, Index ldb, S* c, Index ldc) {
+  static void strip(Index mc, Index kc, S alpha, bool add, const S* ap, const S* a, Index lda, const S* b, Index ldb, S* c,
+                    Index ldc) {
     constexpr Index ps = Vec<S>::size;
     for (Index i = 0; i < mc;) {
       const Index h = tile_rows<S>(mc, i);
       const S* at = ap != nullptr ? ap + i * kc : a + i;
       const Index stride = ap != nullptr ? h : lda;
       if (h == 4 * ps) {
-        if constexpr (row_vectors<S> >= 4) tile<S, 4, NP, TB>(at, stride, b, ldb, kc, alpha, c + i, ldc);
+        if constexpr (row_vectors<S> >= 4) tile<S, 4, NP, TB>(at, stride, b, ldb, kc, alpha, add, c + i, ldc);
       } else if (h == 2 * ps) {
-        tile<S, 2, NP, TB>(at, stride, b, ldb, kc, alpha, c + i, ldc);
+        tile<S, 2, NP, TB>(at, stride, b, ldb, kc, alpha, add, c + i, ldc);
       } else {
-        tile<S, 1, NP, TB>(at, stride, b, ldb, kc, alpha, c + i, ldc);
+        tile<S, 1, NP, TB>(at, stride, b, ldb, kc, alpha, add, c + i, ldc);
       }
       i += h;
     }
@@ -120,20 +123,27 @@ struct GemmKernels {
   /// tiles that read it, and op(A) = A is read in place.
   static constexpr Index pack_min_columns = 16;
 
-  /// C (m × n) += alpha·op(A)·op(B) for m a multiple of the vector size. op(A) = A or Aᵀ (ta; A with column
+  /// C (m × n) = alpha·op(A)·op(B) + beta·C, beta 0 or 1 (`accumulate`), for m a multiple of the vector size; with
+  /// beta 0, C is only written (the first depth block stores, the others add). op(A) = A or Aᵀ (ta; A with column
   /// stride lda), or, when `prepacked` is not null, op(A) as `pack` wrote it; op(B) read in place as in `tile`.
   /// Every entry of C sums over q in the same order whatever m, n, the packing and the rows and columns around
   /// it (depth blocks of depth_block, each added into C): splitting C by rows or columns (the threads of
   /// cosil/nn/gemm.hpp) changes no bit.
   template <class S, bool TB>
-  static void multiply(Index m, Index n, Index k, S alpha, const S* a, Index lda, bool ta, const S* prepacked, const S* b,
-                       Index ldb, S* c, Index ldc) {
+  static void multiply(bool accumulate, Index m, Index n, Index k, S alpha, const S* a, Index lda, bool ta, const S* prepacked,
+                       const S* b, Index ldb, S* c, Index ldc) {
     static thread_local std::vector<S, Eigen::aligned_allocator<S>> block;  // one row block × depth block, grow-only
+    if (k == 0) {  // no depth block: C = beta·C
+      if (!accumulate)
+        for (Index j = 0; j < n; ++j) std::fill_n(c + j * ldc, m, S(0));
+      return;
+    }
     const bool pack_here = prepacked == nullptr && (ta || n >= pack_min_columns);
     if (pack_here && block.size() < static_cast<std::size_t>(row_block * depth_block)) block.resize(static_cast<std::size_t>(row_block * depth_block));
     for (Index q0 = 0; q0 < k; q0 += depth_block) {
       const Index kc = std::min(depth_block, k - q0);
       const S* bq = TB ? b + q0 * ldb : b + q0;
+      const bool add = accumulate || q0 > 0;
       for (Index i0 = 0; i0 < m; i0 += row_block) {
         const Index mc = std::min(row_block, m - i0);
         const S* ap = nullptr;
@@ -149,16 +159,16 @@ struct GemmKernels {
           const S* bj = TB ? bq + j : bq + j * ldb;
           S* cij = c + j * ldc + i0;
           if (left >= columns) {
-            strip<S, columns, TB>(mc, kc, alpha, ap, ai, lda, bj, ldb, cij, ldc);
+            strip<S, columns, TB>(mc, kc, alpha, add, ap, ai, lda, bj, ldb, cij, ldc);
             j += columns;
           } else if (left >= 4) {
-            strip<S, 4, TB>(mc, kc, alpha, ap, ai, lda, bj, ldb, cij, ldc);
+            strip<S, 4, TB>(mc, kc, alpha, add, ap, ai, lda, bj, ldb, cij, ldc);
             j += 4;
           } else if (left >= 2) {
-            strip<S, 2, TB>(mc, kc, alpha, ap, ai, lda, bj, ldb, cij, ldc);
+            strip<S, 2, TB>(mc, kc, alpha, add, ap, ai, lda, bj, ldb, cij, ldc);
             j += 2;
           } else {
-            strip<S, 1, TB>(mc, kc, alpha, ap, ai, lda, bj, ldb, cij, ldc);
+            strip<S, 1, TB>(mc, kc, alpha, add, ap, ai, lda, bj, ldb, cij, ldc);
             j += 1;
           }
         }

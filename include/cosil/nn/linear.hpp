@@ -46,7 +46,7 @@ class Linear {
   void accumulate_gradients(const ConstRef<S>& X, const ConstRef<S>& dY) {
     require_shape(dY, out_, X.cols(), "Linear output gradient");
     gemm<S>(S(1), dY, false, X, true, S(1), weight_.grad);
-    bias_.grad.col(0) += dY.rowwise().sum();
+    add_row_sums<S>(dY, bias_.grad);
   }
 
   template <class F>

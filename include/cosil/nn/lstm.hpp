@@ -33,6 +33,7 @@ struct RecurrentWorkspace {
   Matrix<S> dgates_hh;    // GRU: gradient w.r.t. the recurrent pre-activations
   Matrix<S> dh_carry;     // (H × B) gradient flowing to h_{t-1}, by rank
   Matrix<S> dc_carry;     // (H × B) LSTM: gradient flowing to c_{t-1}, by rank
+  Matrix<S> bias_sum;     // (4H × 1) LSTM: Σ over columns of dgates, the gradient of both biases
   std::vector<int> bounds;  // rank ranges per thread
   PackedLhs<S> recurrent;   // W_hh (forward) or W_hhᵀ (backward), packed once per pass
   Index columns = 0;
@@ -99,8 +100,17 @@ class RecurrentParameters {
       gemm<S>(S(1), dGx, false, X, true, S(1), weight_ih_.grad);
       const Index b0 = layout.batch_size(0);  // steps t ≥ 1 start at column B
       if (n > b0) gemm<S>(S(1), dGh.rightCols(n - b0), false, ws.previous.middleCols(b0, n - b0), true, S(1), weight_hh_.grad);
-      bias_ih_.grad.col(0) += dGx.rowwise().sum();
-      bias_hh_.grad.col(0) += dGh.rowwise().sum();
+      if (dGx.data() == dGh.data() && dGx.cols() == dGh.cols()) {
+        // The LSTM's gates take b_ih + b_hh together (one dG for both): the sum once, added to each.
+        auto sum = ws.bias_sum.leftCols(1);
+        sum.setZero();
+        add_row_sums<S>(dGx, sum);
+        bias_ih_.grad += sum;
+        bias_hh_.grad += sum;
+      } else {
+        add_row_sums<S>(dGx, bias_ih_.grad);
+        add_row_sums<S>(dGh, bias_hh_.grad);
+      }
     }
     if (dX != nullptr) gemm<S>(S(1), weight_ih_.value, true, dGx, false, S(0), *dX);
   }
@@ -128,6 +138,7 @@ class Lstm : public RecurrentParameters<S, 4> {
     reserve_cols(ws.tanh_cell, H, columns);
     reserve_cols(ws.dh_carry, H, sequences);
     reserve_cols(ws.dc_carry, H, sequences);
+    reserve_cols(ws.bias_sum, 4 * H, 1);
     ws.bounds.reserve(257);
   }
 

@@ -12,8 +12,9 @@
 //
 // The last two are compiled inside `#pragma GCC target` regions, so a plain Release build — a downstream
 // project's, or CI's — carries them without its flags allowing them, and `selected_isa` picks the widest one the
-// CPU has at run time (`__builtin_cpu_supports`). A kernel header includes its tiles file (no include guard) inside
-// each namespace, in a region of the same target. Define COSIL_NO_ISA_DISPATCH to compile the portable set only.
+// CPU has at run time (`__builtin_cpu_supports`). A kernel header compiles its tiles file (no include guard) inside
+// each namespace, in a region of the same target, through cosil/nn/simd_tiles.hpp. Define COSIL_NO_ISA_DISPATCH to
+// compile the portable set only.
 #pragma once
 
 #include <Eigen/Core>

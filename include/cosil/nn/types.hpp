@@ -107,4 +107,17 @@ void require_shape(const M& m, Index rows, Index cols, const char* what) {
     throw Error(detail::concat(what, " has shape ", m.rows(), "x", m.cols(), ", expected ", rows, "x", cols));
 }
 
+/// sum (rows × 1) += Σ_j G[:, j], the bias gradient of a layer whose output gradient is G. Swept column by column,
+/// four at a time — contiguous reads, one vectorised add per column — because `G.rowwise().sum()` walks each packet
+/// of rows across all columns, G's column stride apart (measured 4–6 % of a Car-Flag update, docs/performance.md).
+template <class S>
+void add_row_sums(const ConstRef<S>& G, MutRef<S> sum) {
+  require_shape(sum, G.rows(), 1, "row sums");
+  auto total = sum.col(0);
+  const Index n = G.cols();
+  Index j = 0;
+  for (; j + 4 <= n; j += 4) total += (G.col(j) + G.col(j + 1)) + (G.col(j + 2) + G.col(j + 3));
+  for (; j < n; ++j) total += G.col(j);
+}
+
 }  // namespace cosil::nn
