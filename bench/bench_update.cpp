@@ -30,9 +30,11 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   const std::string lengths = opt.choice("lengths", {"full", "mix"});
   const std::string conv = opt.choice("conv", {"implicit", "packed"});
   const std::string products = opt.choice("products", {"cosil", "eigen"});
+  const std::string cell = opt.choice("cell", {"fused", "eigen"});
   nn::set_num_threads(threads);
   nn::set_implicit_convolutions(conv == "implicit");  // the convolutions' products (cosil/nn/conv_kernels.hpp)
   nn::set_eigen_products(products == "eigen");         // the other products (cosil/nn/gemm.hpp)
+  nn::set_eigen_lstm_cell(cell == "eigen");            // the LSTM cell's element-wise work (cosil/nn/lstm_cell.hpp)
   LearnerConfig cfg;
   cfg.gamma = c.gamma;
   cfg.actor_lr = cfg.critic_lr = c.lr;
@@ -96,6 +98,7 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
       .field("conv_isa", conv == "implicit" ? nn::simd::isa_name(nn::simd::selected_isa<float>()) : "eigen-gebp")
       .field("products", products)
       .field("products_isa", products == "cosil" ? nn::simd::isa_name(nn::simd::selected_isa<float>()) : "build flags")
+      .field("cell", std::string(Memory::name) != "lstm" ? "none" : cell == "fused" && nn::lstm_cell::fused<float>(128) ? "fused" : "eigen")
       .field("mean_valid_length", valid / iters).field("warmup", warmup).field("iters", iters)
       .field("ms_per_update", 1e3 * med).field("ms_min", 1e3 * *std::min_element(times.begin(), times.end()))
       .field("ms_max", 1e3 * *std::max_element(times.begin(), times.end())).field("gemm_flops_per_update", flops)
@@ -129,7 +132,7 @@ int dispatch(const Options& opt) {
 int update_main(int argc, char** argv) {
   const Options opt(argc, argv, 2,
                     {{"case", "car-flag"}, {"method", "cosil"}, {"memory", "lstm"}, {"lengths", "full"}, {"threads", "1"},
-                     {"batch", "32"}, {"T", "case"}, {"conv", "implicit"}, {"products", "cosil"}, {"warmup", "3"}, {"iters", "20"}, {"seed", "0"}});
+                     {"batch", "32"}, {"T", "case"}, {"conv", "implicit"}, {"products", "cosil"}, {"cell", "fused"}, {"warmup", "3"}, {"iters", "20"}, {"seed", "0"}});
   if (opt.help()) {
     std::printf("cosil-bench update: one full update of a method of the method table (--method %s; cosil and sac vs\n"
                 "torch_cosil_update.py, td3 and dagger vs bench/torch_method_update.py)\n%s",

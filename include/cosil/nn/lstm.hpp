@@ -18,6 +18,7 @@
 #include "cosil/nn/packed.hpp"
 #include "cosil/nn/activation.hpp"
 #include "cosil/nn/gemm.hpp"
+#include "cosil/nn/lstm_cell.hpp"
 #include "cosil/nn/types.hpp"
 
 namespace cosil::nn {
@@ -152,6 +153,8 @@ class Lstm : public RecurrentParameters<S, 4> {
     gemm<S>(S(1), weight_ih_.value, false, X, false, S(0), G);  // all steps' input projections at once
     G.colwise() += bias_ih_.value.col(0) + bias_hh_.value.col(0);
     ws.recurrent.pack(weight_hh_.value, false);
+    const bool fused = lstm_cell::fused<S>(H);
+    const simd::Isa isa = simd::selected_isa<S>();
     detail::for_each_sequence_group(layout, ws.bounds, [&](int r0, int r1) {
       for (int t = 0; t < layout.steps(); ++t) {
         const int r_end = std::min(r1, layout.batch_size(t));
@@ -164,6 +167,14 @@ class Lstm : public RecurrentParameters<S, 4> {
         } else {
           prev = ws.hidden.middleCols(layout.column(t - 1, r0), nb);
           ws.recurrent.multiply(S(1), prev, S(1), g);  // the recurrent product
+        }
+        if constexpr (std::is_same_v<S, float>) {
+          if (fused) {  // the cell in one pass per column (cosil/nn/lstm_cell.hpp)
+            const float* c_prev = t == 0 ? nullptr : ws.cell.col(layout.column(t - 1, r0)).data();
+            lstm_cell::forward(isa, H, nb, g.data(), g.outerStride(), c_prev, ws.cell.col(c0).data(), ws.tanh_cell.col(c0).data(),
+                               ws.hidden.col(c0).data(), H);
+            continue;
+          }
         }
         auto i = g.topRows(H).array();
         auto f = g.middleRows(H, H).array();
@@ -194,12 +205,27 @@ class Lstm : public RecurrentParameters<S, 4> {
     ws.dh_carry.leftCols(layout.sequences()).setZero();
     ws.dc_carry.leftCols(layout.sequences()).setZero();
     ws.recurrent.pack(weight_hh_.value, true);
+    const bool fused = lstm_cell::fused<S>(H);
+    const simd::Isa isa = simd::selected_isa<S>();
     detail::for_each_sequence_group(layout, ws.bounds, [&](int r0, int r1) {
       for (int t = layout.steps() - 1; t >= 0; --t) {
         const int r_end = std::min(r1, layout.batch_size(t));
         if (r_end <= r0) continue;
         const Index c0 = layout.column(t, r0), nb = r_end - r0;
         auto g = ws.gates.middleCols(c0, nb);
+        if constexpr (std::is_same_v<S, float>) {
+          if (fused) {  // the cell's gradients in one pass per column (cosil/nn/lstm_cell.hpp)
+            auto d = ws.dgates.middleCols(c0, nb);
+            const float* c_prev = t == 0 ? nullptr : ws.cell.col(layout.column(t - 1, r0)).data();
+            lstm_cell::backward(isa, H, nb, g.data(), d.data(), g.outerStride(), ws.tanh_cell.col(c0).data(), c_prev,
+                                ws.dh_carry.col(r0).data(), ws.dc_carry.col(r0).data(), H, dH.col(c0).data(), dH.outerStride());
+            if (t > 0) {
+              auto dh_prev = ws.dh_carry.middleCols(r0, nb);
+              ws.recurrent.multiply(S(1), d, S(0), dh_prev);
+            }
+            continue;
+          }
+        }
         auto i = g.topRows(H).array();
         auto f = g.middleRows(H, H).array();
         auto gg = g.middleRows(2 * H, H).array();
@@ -240,6 +266,13 @@ class Lstm : public RecurrentParameters<S, 4> {
     gemm<S>(S(1), weight_ih_.value, false, x, false, S(0), g, 1);
     gemm<S>(S(1), weight_hh_.value, false, state.h, false, S(1), g, 1);
     g.colwise() += bias_ih_.value.col(0) + bias_hh_.value.col(0);
+    if constexpr (std::is_same_v<S, float>) {
+      if (lstm_cell::fused<S>(H)) {  // the cell kernel of forward(), so acting computes what training does
+        lstm_cell::forward(simd::selected_isa<S>(), H, b, g.data(), g.outerStride(), state.c.data(), state.c.data(), nullptr,
+                           state.h.data(), H);
+        return;
+      }
+    }
     auto i = g.topRows(H).array().logistic();
     auto f = g.middleRows(H, H).array().logistic();
     auto gg = g.middleRows(2 * H, H).array().tanh();
