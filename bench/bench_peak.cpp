@@ -1,26 +1,34 @@
 // cosil-bench peak: the machine's float FMA throughput, measured (not looked up), so that the engine's
-// GFLOP/s can be quoted as a fraction of what the cores can do with the instructions this build emits.
-// Each thread runs independent chains of fused multiply-adds on the widest vectors the compiler targets
-// (GCC vector extensions: 16 floats with AVX-512, 8 with AVX2, 4 with SSE).
+// GFLOP/s can be quoted as a fraction of what the cores can do with the instructions its kernels run.
+// Each thread runs independent chains of fused multiply-adds on the vectors of the instruction set the engine's
+// kernels chose (cosil/nn/simd.hpp: AVX-512 or AVX2 + FMA at run time in a plain x86-64 build, else the build's
+// own vectors — GCC vector extensions: 16 floats with AVX-512, 8 with AVX, 4 with SSE), so that a plain Release
+// build's percentages are of the AVX-512 peak its kernels run at, not of SSE2's.
 #include <cstdio>
 #include <thread>
 #include <vector>
 
 #include "bench_common.hpp"
+#include "cosil/nn/simd.hpp"
 
 namespace cosil::bench {
 
 namespace {
 #if defined(__AVX512F__)
-constexpr int lanes = 16;
+constexpr int build_lanes = 16;
 #elif defined(__AVX__)
-constexpr int lanes = 8;
+constexpr int build_lanes = 8;
 #else
-constexpr int lanes = 4;
+constexpr int build_lanes = 4;
 #endif
-typedef float vec __attribute__((vector_size(lanes * sizeof(float))));
 
-float fma_chains(long iterations) {
+typedef float vec4 __attribute__((vector_size(16)));
+typedef float vec8 __attribute__((vector_size(32)));
+typedef float vec16 __attribute__((vector_size(64)));
+
+/// Inlined into each instruction set's function below, so that its vectors are compiled for that set.
+template <class vec, int lanes>
+[[gnu::always_inline]] inline float fma_chains(long iterations) {
   constexpr int chains = 16;  // enough independent chains to cover the FMA latency on two pipes
   vec acc[chains];
   for (int c = 0; c < chains; ++c)
@@ -39,6 +47,16 @@ float fma_chains(long iterations) {
     for (int l = 0; l < lanes; ++l) s += acc[c][l];
   return s;
 }
+
+float build_chains(long iterations) {
+  if constexpr (build_lanes == 16) return fma_chains<vec16, 16>(iterations);
+  else if constexpr (build_lanes == 8) return fma_chains<vec8, 8>(iterations);
+  else return fma_chains<vec4, 4>(iterations);
+}
+#ifdef COSIL_ISA_DISPATCH
+__attribute__((target("avx2,fma"))) float avx2_chains(long iterations) { return fma_chains<vec8, 8>(iterations); }
+__attribute__((target("avx512f"))) float avx512_chains(long iterations) { return fma_chains<vec16, 16>(iterations); }
+#endif
 }  // namespace
 
 int peak_main(int argc, char** argv) {
@@ -49,19 +67,26 @@ int peak_main(int argc, char** argv) {
   }
   const int threads = opt.integer("threads", 1, 256);
   const long iterations = opt.integer("iterations", 1000, 2000000000) / 16;
+  const nn::simd::Isa isa = nn::simd::selected_isa<float>();
+  float (*chains)(long) = build_chains;
+  int lanes = build_lanes;
+#ifdef COSIL_ISA_DISPATCH
+  if (isa == nn::simd::Isa::avx512) chains = avx512_chains, lanes = 16;
+  if (isa == nn::simd::Isa::avx2) chains = avx2_chains, lanes = 8;
+#endif
   std::vector<double> results;
   for (int repeat = 0; repeat < 3; ++repeat) {
     std::vector<std::thread> pool;
     std::vector<float> sink(static_cast<std::size_t>(threads));
     const double t0 = now_seconds();
-    for (int t = 0; t < threads; ++t) pool.emplace_back([&, t] { sink[static_cast<std::size_t>(t)] = fma_chains(iterations); });
+    for (int t = 0; t < threads; ++t) pool.emplace_back([&, t] { sink[static_cast<std::size_t>(t)] = chains(iterations); });
     for (auto& th : pool) th.join();
     const double wall = now_seconds() - t0;
     results.push_back(2.0 * 16 * lanes * static_cast<double>(iterations) * threads / wall / 1e9);
     if (sink[0] == 12345.0f) std::printf("#");
   }
   JsonLine j;
-  j.field("bench", "peak").field("threads", threads).field("vector_lanes", lanes)
+  j.field("bench", "peak").field("threads", threads).field("isa", nn::simd::isa_name(isa)).field("vector_lanes", lanes)
       .field("fma_gflops_per_s", median(results)).field("build_flags", COSIL_BUILD_FLAGS);
   std::printf("%s\n", j.str().c_str());
   return 0;

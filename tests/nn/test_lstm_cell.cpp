@@ -97,8 +97,9 @@ TEST_CASE("the cell's column kernels on every instruction set equal the cell as 
     for (bool first : {true, false}) {
       INFO("set " << simd::isa_name(isa) << (first ? ", t = 0" : ", t > 0"));
       const Matrix<float> pre = random_matrix(4 * H, nb, rng, 2.0), c_prev = random_matrix(H, nb, rng);
+      const Matrix<float> bias = random_matrix(4 * H, 1, rng);
       // Eigen's forward
-      Matrix<float> gates = pre;
+      Matrix<float> gates = pre.colwise() + bias.col(0);
       gates.topRows(2 * H) = gates.topRows(2 * H).array().logistic().matrix();
       gates.middleRows(2 * H, H) = gates.middleRows(2 * H, H).array().tanh().matrix();
       gates.bottomRows(H) = gates.bottomRows(H).array().logistic().matrix();
@@ -108,7 +109,7 @@ TEST_CASE("the cell's column kernels on every instruction set equal the cell as 
       const Matrix<float> tc = c.array().tanh(), h = o * tc.array();
       // the kernel's forward
       Matrix<float> kg = pre, kc(H, nb), ktc(H, nb), kh(H, nb);
-      lstm_cell::forward(isa, H, nb, kg.data(), 4 * H, first ? nullptr : c_prev.data(), kc.data(), ktc.data(), kh.data(), H);
+      lstm_cell::forward(isa, H, nb, kg.data(), 4 * H, bias.data(), first ? nullptr : c_prev.data(), kc.data(), ktc.data(), kh.data(), H);
       CHECK(relative(kg, gates) < 1e-6);
       CHECK(relative(kc, c) < 1e-6);
       CHECK(relative(ktc, tc) < 1e-6);

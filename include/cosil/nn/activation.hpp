@@ -7,6 +7,7 @@
 
 #include <cmath>
 
+#include "cosil/nn/parallel.hpp"
 #include "cosil/nn/types.hpp"
 
 namespace cosil::nn {
@@ -26,14 +27,17 @@ struct ReLU {
   /// dZ ← dZ·[Y > 0] (dZ holds dY on entry). PyTorch's ReLU backward also passes no gradient at 0.
   /// A plain loop, which the compiler turns into compares and masks: Eigen 3.4's select() is not vectorised and
   /// branched on every entry, mispredicting half the time (measured 9 % of a Car-Flag update, docs/performance.md).
+  /// Large passes split their columns over the engine's threads.
   template <class S>
   static void backward(const ConstRef<S>& Y, MutRef<S> dZ) {
     require_shape(dZ, Y.rows(), Y.cols(), "ReLU gradient");
-    for (Index j = 0; j < Y.cols(); ++j) {
-      const S* y = Y.col(j).data();
-      S* d = dZ.col(j).data();
-      for (Index i = 0; i < Y.rows(); ++i) d[i] = y[i] > S(0) ? d[i] : S(0);
-    }
+    parallel_ranges(Y.cols(), static_cast<double>(Y.size()), [&](Index j0, Index j1) {
+      for (Index j = j0; j < j1; ++j) {
+        const S* y = Y.col(j).data();
+        S* d = dZ.col(j).data();
+        for (Index i = 0; i < Y.rows(); ++i) d[i] = y[i] > S(0) ? d[i] : S(0);
+      }
+    });
   }
 };
 

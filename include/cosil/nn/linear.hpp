@@ -8,6 +8,7 @@
 #include <string>
 
 #include "cosil/nn/gemm.hpp"
+#include "cosil/nn/parallel.hpp"
 #include "cosil/nn/types.hpp"
 
 namespace cosil::nn {
@@ -29,11 +30,18 @@ class Linear {
   const Parameter<S>& bias() const { return bias_; }
 
   /// Y (out × N) = W·X + b for X (in × N).
-  void forward(const ConstRef<S>& X, MutRef<S> Y) const {
+  /// Y = W·X + b, or ReLU(W·X + b) with `relu`: the bias and the ReLU in one pass over Y, its columns split over
+  /// the engine's threads like the product's.
+  void forward(const ConstRef<S>& X, MutRef<S> Y, bool relu = false) const {
     require_shape(X, in_, X.cols(), "Linear input");
     require_shape(Y, out_, X.cols(), "Linear output");
     gemm<S>(S(1), weight_.value, false, X, false, S(0), Y);
-    Y.colwise() += bias_.value.col(0);
+    const auto b = bias_.value.col(0);
+    parallel_ranges(Y.cols(), static_cast<double>(Y.size()), [&](Index j0, Index j1) {
+      auto part = Y.middleCols(j0, j1 - j0);
+      if (relu) part.array() = (part.array().colwise() + b.array()).cwiseMax(S(0));
+      else part.colwise() += b;
+    });
   }
 
   /// dX (in × N) = Wᵀ·dY, or dX += Wᵀ·dY with accumulate = true.

@@ -35,6 +35,7 @@ struct RecurrentWorkspace {
   Matrix<S> dh_carry;     // (H × B) gradient flowing to h_{t-1}, by rank
   Matrix<S> dc_carry;     // (H × B) LSTM: gradient flowing to c_{t-1}, by rank
   Matrix<S> bias_sum;     // (4H × 1) LSTM: Σ over columns of dgates, the gradient of both biases
+  Matrix<S> bias;         // (4H × 1) LSTM: b_ih + b_hh, added by the fused cell
   std::vector<int> bounds;  // rank ranges per thread
   PackedLhs<S> recurrent;   // W_hh (forward) or W_hhᵀ (backward), packed once per pass
   Index columns = 0;
@@ -140,6 +141,7 @@ class Lstm : public RecurrentParameters<S, 4> {
     reserve_cols(ws.dh_carry, H, sequences);
     reserve_cols(ws.dc_carry, H, sequences);
     reserve_cols(ws.bias_sum, 4 * H, 1);
+    reserve_cols(ws.bias, 4 * H, 1);
     ws.bounds.reserve(257);
   }
 
@@ -151,9 +153,11 @@ class Lstm : public RecurrentParameters<S, 4> {
     ws.columns = n;
     auto G = ws.gates.leftCols(n);
     gemm<S>(S(1), weight_ih_.value, false, X, false, S(0), G);  // all steps' input projections at once
-    G.colwise() += bias_ih_.value.col(0) + bias_hh_.value.col(0);
-    ws.recurrent.pack(weight_hh_.value, false);
     const bool fused = lstm_cell::fused<S>(H);
+    // the fused cell adds the biases as it reads each column (inside the threads' loop); else one pass here
+    if (fused) ws.bias.col(0) = bias_ih_.value.col(0) + bias_hh_.value.col(0);
+    else G.colwise() += bias_ih_.value.col(0) + bias_hh_.value.col(0);
+    ws.recurrent.pack(weight_hh_.value, false);
     const simd::Isa isa = simd::selected_isa<S>();
     detail::for_each_sequence_group(layout, ws.bounds, [&](int r0, int r1) {
       for (int t = 0; t < layout.steps(); ++t) {
@@ -171,8 +175,8 @@ class Lstm : public RecurrentParameters<S, 4> {
         if constexpr (std::is_same_v<S, float>) {
           if (fused) {  // the cell in one pass per column (cosil/nn/lstm_cell.hpp)
             const float* c_prev = t == 0 ? nullptr : ws.cell.col(layout.column(t - 1, r0)).data();
-            lstm_cell::forward(isa, H, nb, g.data(), g.outerStride(), c_prev, ws.cell.col(c0).data(), ws.tanh_cell.col(c0).data(),
-                               ws.hidden.col(c0).data(), H);
+            lstm_cell::forward(isa, H, nb, g.data(), g.outerStride(), ws.bias.data(), c_prev, ws.cell.col(c0).data(),
+                               ws.tanh_cell.col(c0).data(), ws.hidden.col(c0).data(), H);
             continue;
           }
         }
@@ -268,8 +272,8 @@ class Lstm : public RecurrentParameters<S, 4> {
     g.colwise() += bias_ih_.value.col(0) + bias_hh_.value.col(0);
     if constexpr (std::is_same_v<S, float>) {
       if (lstm_cell::fused<S>(H)) {  // the cell kernel of forward(), so acting computes what training does
-        lstm_cell::forward(simd::selected_isa<S>(), H, b, g.data(), g.outerStride(), state.c.data(), state.c.data(), nullptr,
-                           state.h.data(), H);
+        lstm_cell::forward(simd::selected_isa<S>(), H, b, g.data(), g.outerStride(), nullptr, state.c.data(), state.c.data(),
+                           nullptr, state.h.data(), H);
         return;
       }
     }

@@ -76,12 +76,13 @@ inline void map(simd::Isa isa, CellFunction fn, Index n, const float* x, float* 
 }
 
 /// The forward step of nb columns (LstmCellKernels::forward per column): g (4H × nb, column stride ldg) from
-/// pre-activations to gates; c_prev (null at t = 0), c, tc (null: not kept) and h (H × nb, column stride ld).
-inline void forward(simd::Isa isa, Index H, Index nb, float* g, Index ldg, const float* c_prev, float* c, float* tc, float* h,
-                    Index ld) {
+/// pre-activations (plus `bias`, 4H, unless null) to gates; c_prev (null at t = 0), c, tc (null: not kept) and h
+/// (H × nb, column stride ld).
+inline void forward(simd::Isa isa, Index H, Index nb, float* g, Index ldg, const float* bias, const float* c_prev, float* c,
+                    float* tc, float* h, Index ld) {
   with_kernels(isa, [&]<class K>(K) {
     for (Index j = 0; j < nb; ++j)
-      K::template forward<float>(H, g + j * ldg, c_prev != nullptr ? c_prev + j * ld : nullptr, c + j * ld,
+      K::template forward<float>(H, g + j * ldg, bias, c_prev != nullptr ? c_prev + j * ld : nullptr, c + j * ld,
                                  tc != nullptr ? tc + j * ld : nullptr, h + j * ld);
   });
 }

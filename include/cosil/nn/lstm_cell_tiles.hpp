@@ -69,18 +69,19 @@ struct LstmCellKernels {
     }
   }
 
-  /// One column's forward step. g (4H): the pre-activations W_ih·x + b_ih + W_hh·h_{t-1} + b_hh on entry, the
-  /// gates i, f, g, o after (σ, σ, tanh, σ). c = f ⊙ c_prev + i ⊙ g (c_prev null: c_{-1} = 0; c may be c_prev), then
+  /// One column's forward step. g (4H): the pre-activations on entry — W_ih·x + W_hh·h_{t-1}, plus `bias`
+  /// (b_ih + b_hh, 4H) unless it is null — the gates i, f, g, o after (σ, σ, tanh, σ). c = f ⊙ c_prev + i ⊙ g (c_prev null: c_{-1} = 0; c may be c_prev), then
   /// tanh(c) into tc (unless null) and h = o ⊙ tanh(c).
   template <class S>
-  static void forward(Index H, S* g, const S* c_prev, S* c, S* tc, S* h) {
+  static void forward(Index H, S* g, const S* bias, const S* c_prev, S* c, S* tc, S* h) {
     using V = Vec<S>;
     constexpr Index ps = V::size;
+    auto pre = [&](Index q) { return bias != nullptr ? V::add(V::load(g + q), V::load(bias + q)) : V::load(g + q); };
     for (Index r = 0; r < H; r += ps) {
-      const auto i = logistic<S>(V::load(g + r));
-      const auto f = logistic<S>(V::load(g + H + r));
-      const auto gg = tanh<S>(V::load(g + 2 * H + r));
-      const auto o = logistic<S>(V::load(g + 3 * H + r));
+      const auto i = logistic<S>(pre(r));
+      const auto f = logistic<S>(pre(H + r));
+      const auto gg = tanh<S>(pre(2 * H + r));
+      const auto o = logistic<S>(pre(3 * H + r));
       V::store(g + r, i);
       V::store(g + H + r, f);
       V::store(g + 2 * H + r, gg);

@@ -58,9 +58,9 @@ class Mlp {
     ws.columns = n;
     for (std::size_t l = 0; l < layers_.size(); ++l) {
       auto Y = ws.activations[l].leftCols(n);
-      if (l == 0) layers_[l].forward(X, Y);
-      else layers_[l].forward(ws.activations[l - 1].leftCols(n), Y);
-      if (l + 1 < layers_.size() || relu_output_) ReLU::forward<S>(Y);
+      const bool relu = l + 1 < layers_.size() || relu_output_;
+      if (l == 0) layers_[l].forward(X, Y, relu);
+      else layers_[l].forward(ws.activations[l - 1].leftCols(n), Y, relu);
     }
   }
 
