@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <type_traits>
 #include <vector>
 
@@ -20,6 +21,7 @@
 #include "cosil/core/spaces.hpp"
 #include "cosil/learner/networks.hpp"
 #include "cosil/nn/heads.hpp"
+#include "cosil/nn/serialize.hpp"
 
 namespace cosil {
 
@@ -158,5 +160,44 @@ void act_steps(const Actor<S, Rnn>& actor, PolicyHead head, int observation_size
     set_previous_action(st, actions[static_cast<std::size_t>(i)]);
   }
 }
+
+/// The acting and deployment half every learner shares — what the training loop, the batched evaluation and the
+/// policy files call — written once over the learner's actor. CRTP: a learner derives from
+/// `ActorActing<Learner, Space, S>`, befriends it, and has `actor_`, `actor_params_`, `acting_` (an ActingWorkspace),
+/// `shape_`, `config_.memory_hidden` and `static constexpr PolicyHead policy_head`.
+template <class Derived, ActionSpace Space, class S>
+class ActorActing {
+ public:
+  /// An episode's acting state before its first step: zero memory, zero previous action.
+  ActingState<S> initial_state() const { return initial_acting_state<S>(self().config_.memory_hidden, Space::size); }
+
+  /// One step of the history policy: deterministic (argmax / tanh(m), for evaluation and deployment) or sampled
+  /// (training rollouts; TD3's head is deterministic either way). Carries the memory and the previous action in
+  /// `state`.
+  template <class Observation>
+  typename Space::Action act(ActingState<S>& state, const Observation& observation, bool deterministic, Rng& rng) {
+    Derived& d = self();
+    return act_step<Space>(d.actor_, Derived::policy_head, d.shape_.size, state, observation, deterministic, rng, d.acting_);
+  }
+
+  /// The same for several environments at once, one batched forward (batched evaluation, the on-policy rollouts): the
+  /// action of (*states[i], *observations[i]) with random stream *rngs[i], as act would choose it up to the rounding
+  /// of a K-wide product.
+  template <class Observation>
+  void act_batch(const std::vector<ActingState<S>*>& states, const std::vector<const Observation*>& observations, bool deterministic,
+                 const std::vector<Rng*>& rngs, std::vector<typename Space::Action>& actions) {
+    Derived& d = self();
+    act_steps<Space>(d.actor_, Derived::policy_head, d.shape_.size, states, observations, deterministic, rngs, actions, d.acting_);
+  }
+
+  /// The deployable policy: the actor's parameters (cosil parameter file, cosil/nn/serialize.hpp; read back by
+  /// cosil::Policy).
+  void save_policy(const std::filesystem::path& path) const { nn::save_parameters(path, self().actor_params_); }
+  void load_policy(const std::filesystem::path& path) { nn::load_parameters(path, self().actor_params_); }
+
+ private:
+  Derived& self() { return static_cast<Derived&>(*this); }
+  const Derived& self() const { return static_cast<const Derived&>(*this); }
+};
 
 }  // namespace cosil

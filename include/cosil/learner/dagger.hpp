@@ -38,7 +38,9 @@ namespace cosil {
 /// @tparam MemoryT       memory::Lstm<H> (default), memory::Gru<H> or memory::None
 /// @tparam S             float (default) or double
 template <Divergence DivergenceT, ActionSpace ActionSpaceT, memory::Memory MemoryT = memory::Lstm<128>, class S = float>
-class Dagger {
+class Dagger : public ActorActing<Dagger<DivergenceT, ActionSpaceT, MemoryT, S>, ActionSpaceT, S> {
+  friend class ActorActing<Dagger, ActionSpaceT, S>;
+
  public:
   static_assert(DivergenceT::uses_expert, "DAgger imitates the expert: use CrossEntropy, Kl, TotalVariation or SquaredDistance");
   static_assert(DivergenceT::discrete == ActionSpaceT::is_discrete,
@@ -53,6 +55,8 @@ class Dagger {
   using ActingState = cosil::ActingState<S>;
   static constexpr bool discrete = ActionSpaceT::is_discrete;
   static constexpr int action_dim = ActionSpaceT::size;
+  /// The actor's output layer (acting, ActorActing).
+  static constexpr PolicyHead policy_head = discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian;
   // The Agent concept (cosil/learner/agent.hpp)
   static constexpr const char* method = "dagger";
   static constexpr bool needs_expert = true;
@@ -143,29 +147,10 @@ class Dagger {
     return stats;
   }
 
-  // ---- acting --------------------------------------------------------------------------------------------
-  ActingState initial_state() const { return initial_acting_state<S>(config_.memory_hidden, action_dim); }
-
-  /// Deterministic (argmax / tanh(m)) for evaluation, sampled for the training rollouts.
-  template <class Observation>
-  Action act(ActingState& state, const Observation& observation, bool deterministic, Rng& rng) {
-    return act_step<ActionSpaceT>(actor_, discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian, shape_.size, state,
-                                  observation, deterministic, rng, acting_);
-  }
-
-  /// The same for several environments at once, one batched forward (batched evaluation, the on-policy rollouts):
-  /// the action of (*states[i], *observations[i]) with random stream *rngs[i], as act would choose it up to the
-  /// rounding of a K-wide product.
-  template <class Observation>
-  void act_batch(const std::vector<ActingState*>& states, const std::vector<const Observation*>& observations, bool deterministic,
-                 const std::vector<Rng*>& rngs, std::vector<Action>& actions) {
-    act_steps<ActionSpaceT>(actor_, discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian, shape_.size, states,
-                            observations, deterministic, rngs, actions, acting_);
-  }
+  // ---- acting: initial_state, act, act_batch, save_policy and load_policy come from ActorActing
+  // (cosil/learner/acting.hpp), over actor_ with policy_head.
 
   // ---- persistence ---------------------------------------------------------------------------------------
-  void save_policy(const std::filesystem::path& path) const { nn::save_parameters(path, actor_params_); }
-  void load_policy(const std::filesystem::path& path) { nn::load_parameters(path, actor_params_); }
   /// The actor (DAgger has no other network), its Adam state and the update count.
   void write_checkpoint(CheckpointWriter& w) const {
     using C = detail::AgentCheckpoint;

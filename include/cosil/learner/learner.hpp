@@ -85,7 +85,9 @@ constexpr auto soft_statistic_names() {
 /// @tparam MemoryT       memory::Lstm<H> (default, H = 128), memory::Gru<H>, or memory::None (Markovian, §2.12)
 /// @tparam S             float (default; the hot path) or double (gradient checks, references)
 template <Divergence DivergenceT, ActionSpace ActionSpaceT = Box<1>, memory::Memory MemoryT = memory::Lstm<128>, class S = float>
-class Learner {
+class Learner : public ActorActing<Learner<DivergenceT, ActionSpaceT, MemoryT, S>, ActionSpaceT, S> {
+  friend class ActorActing<Learner, ActionSpaceT, S>;
+
  public:
   using Divergence = DivergenceT;
   using Space = ActionSpaceT;
@@ -95,6 +97,8 @@ class Learner {
   using Scalar = S;
   static constexpr bool discrete = ActionSpaceT::is_discrete;
   static constexpr int action_dim = ActionSpaceT::size;
+  /// The actor's output layer (acting, ActorActing).
+  static constexpr PolicyHead policy_head = discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian;
   static constexpr Hybrid hybrid = hybrid_of<DivergenceT>();
   static constexpr bool is_hybrid = hybrid != Hybrid::none;
   /// R of the critic target and the α rule: the divergence for COSIL, the entropy for SAC and the hybrids.
@@ -341,31 +345,10 @@ class Learner {
     return stats;
   }
 
-  // ---- acting --------------------------------------------------------------------------------------------
-  ActingState initial_state() const { return initial_acting_state<S>(config_.memory_hidden, action_dim); }
-
-  /// One step of the history policy: deterministic (argmax / tanh(m), for evaluation and deployment) or
-  /// sampled (training rollouts). Carries the memory and the previous action in `state`.
-  template <class Observation>
-  Action act(ActingState& state, const Observation& observation, bool deterministic, Rng& rng) {
-    return act_step<ActionSpaceT>(actor_, discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian, shape_.size, state,
-                                  observation, deterministic, rng, acting_);
-  }
-
-  /// The same for several environments at once, one batched forward (batched evaluation, the on-policy rollouts):
-  /// the action of (*states[i], *observations[i]) with random stream *rngs[i], as act would choose it up to the
-  /// rounding of a K-wide product.
-  template <class Observation>
-  void act_batch(const std::vector<ActingState*>& states, const std::vector<const Observation*>& observations, bool deterministic,
-                 const std::vector<Rng*>& rngs, std::vector<Action>& actions) {
-    act_steps<ActionSpaceT>(actor_, discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian, shape_.size, states,
-                            observations, deterministic, rngs, actions, acting_);
-  }
+  // ---- acting: initial_state, act, act_batch, save_policy and load_policy come from ActorActing
+  // (cosil/learner/acting.hpp), over actor_ with policy_head.
 
   // ---- persistence ---------------------------------------------------------------------------------------
-  /// The deployable policy: the actor's parameters (cosil parameter file, cosil/nn/serialize.hpp).
-  void save_policy(const std::filesystem::path& path) const { nn::save_parameters(path, actor_params_); }
-  void load_policy(const std::filesystem::path& path) { nn::load_parameters(path, actor_params_); }
   /// Everything its future updates depend on (docs/reliability.md §1): actor (and ADV-Off's auxiliary head),
   /// critic, target critic and log α; the three Adam states; the update count, α, BC2SAC's phase and the
   /// reparameterisation noise's random stream.

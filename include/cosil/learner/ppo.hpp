@@ -95,7 +95,9 @@ constexpr auto ppo_statistic_names() {
 /// @tparam MemoryT       memory::Gru<H>, memory::Lstm<H> or memory::None
 /// @tparam S             float or double
 template <class ImitationT, ActionSpace ActionSpaceT, memory::Memory MemoryT, class S>
-class PolicyOptimisation {
+class PolicyOptimisation : public ActorActing<PolicyOptimisation<ImitationT, ActionSpaceT, MemoryT, S>, ActionSpaceT, S> {
+  friend class ActorActing<PolicyOptimisation, ActionSpaceT, S>;
+
  public:
   static constexpr bool imitates = !std::is_same_v<ImitationT, NoImitation>;
   static_assert(detail::ppo_imitation_fits<ImitationT, ActionSpaceT::is_discrete>(),
@@ -109,6 +111,8 @@ class PolicyOptimisation {
   using ActingState = cosil::ActingState<S>;
   static constexpr bool discrete = ActionSpaceT::is_discrete;
   static constexpr int action_dim = ActionSpaceT::size;
+  /// The actor's output layer (acting, ActorActing).
+  static constexpr PolicyHead policy_head = discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian;
   // The Agent concept (cosil/learner/agent.hpp)
   static constexpr const char* method = imitates ? "adv-on" : "ppo";
   static constexpr bool needs_expert = imitates;
@@ -238,29 +242,10 @@ class PolicyOptimisation {
     return stats;
   }
 
-  // ---- acting --------------------------------------------------------------------------------------------
-  ActingState initial_state() const { return initial_acting_state<S>(config_.memory_hidden, action_dim); }
-
-  /// Deterministic (argmax / tanh(m)) for evaluation, sampled for the training rollouts.
-  template <class Observation>
-  Action act(ActingState& state, const Observation& observation, bool deterministic, Rng& rng) {
-    return act_step<ActionSpaceT>(actor_, discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian, shape_.size, state,
-                                  observation, deterministic, rng, acting_);
-  }
-
-  /// The same for several environments at once, one batched forward (the loop's `envs` > 1, batched evaluation):
-  /// the action of (*states[i], *observations[i]) with random stream *rngs[i], as act would choose it up to the
-  /// rounding of a K-wide product.
-  template <class Observation>
-  void act_batch(const std::vector<ActingState*>& states, const std::vector<const Observation*>& observations, bool deterministic,
-                 const std::vector<Rng*>& rngs, std::vector<Action>& actions) {
-    act_steps<ActionSpaceT>(actor_, discrete ? PolicyHead::categorical : PolicyHead::squashed_gaussian, shape_.size, states,
-                            observations, deterministic, rngs, actions, acting_);
-  }
+  // ---- acting: initial_state, act, act_batch, save_policy and load_policy come from ActorActing
+  // (cosil/learner/acting.hpp), over actor_ with policy_head.
 
   // ---- persistence ---------------------------------------------------------------------------------------
-  void save_policy(const std::filesystem::path& path) const { nn::save_parameters(path, actor_params_); }
-  void load_policy(const std::filesystem::path& path) { nn::load_parameters(path, actor_params_); }
   /// Both networks (and ADV-On's auxiliary head), both Adams (moments, steps, the current learning rates), ε, the
   /// update count and the minibatch shuffling's random stream.
   void write_checkpoint(CheckpointWriter& w) const {

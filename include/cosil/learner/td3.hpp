@@ -38,7 +38,9 @@ namespace cosil {
 /// @tparam MemoryT       memory::Lstm<H> (default), memory::Gru<H>, or memory::None (Markovian TD3, §2.12)
 /// @tparam S             float (default) or double
 template <ActionSpace ActionSpaceT = Box<1>, memory::Memory MemoryT = memory::Lstm<128>, class S = float>
-class Td3 {
+class Td3 : public ActorActing<Td3<ActionSpaceT, MemoryT, S>, ActionSpaceT, S> {
+  friend class ActorActing<Td3, ActionSpaceT, S>;
+
  public:
   static_assert(!ActionSpaceT::is_discrete, "TD3 is for continuous action spaces (Box<D>)");
   using Space = ActionSpaceT;
@@ -48,6 +50,8 @@ class Td3 {
   using Scalar = S;
   using ActingState = cosil::ActingState<S>;
   static constexpr int action_dim = ActionSpaceT::size;
+  /// The actor's output layer (acting, ActorActing).
+  static constexpr PolicyHead policy_head = PolicyHead::deterministic_tanh;
   // The Agent concept (cosil/learner/agent.hpp)
   static constexpr const char* method = "td3";
   static constexpr bool needs_expert = false;
@@ -177,31 +181,10 @@ class Td3 {
     return stats;
   }
 
-  // ---- acting --------------------------------------------------------------------------------------------
-  ActingState initial_state() const { return initial_acting_state<S>(config_.memory_hidden, action_dim); }
-
-  /// π(h): TD3's policy is deterministic whatever `deterministic` says; exploration noise is added by the
-  /// rollout policy (rollout::GaussianNoise).
-  template <class Observation>
-  Action act(ActingState& state, const Observation& observation, bool deterministic, Rng& rng) {
-    return act_step<ActionSpaceT>(actor_, PolicyHead::deterministic_tanh, shape_.size, state, observation, deterministic, rng,
-                                  acting_);
-  }
-
-  /// The same for several environments at once, one batched forward (batched evaluation, the on-policy rollouts):
-  /// the action of (*states[i], *observations[i]) with random stream *rngs[i], as act would choose it up to the
-  /// rounding of a K-wide product.
-  template <class Observation>
-  void act_batch(const std::vector<ActingState*>& states, const std::vector<const Observation*>& observations, bool deterministic,
-                 const std::vector<Rng*>& rngs, std::vector<Action>& actions) {
-    act_steps<ActionSpaceT>(actor_, PolicyHead::deterministic_tanh, shape_.size, states, observations, deterministic, rngs, actions,
-                            acting_);
-  }
+  // ---- acting: initial_state, act, act_batch, save_policy and load_policy come from ActorActing
+  // (cosil/learner/acting.hpp), over actor_ with policy_head.
 
   // ---- persistence ---------------------------------------------------------------------------------------
-  /// The deployable policy: the actor's parameters (read back by cosil::Policy).
-  void save_policy(const std::filesystem::path& path) const { nn::save_parameters(path, actor_params_); }
-  void load_policy(const std::filesystem::path& path) { nn::load_parameters(path, actor_params_); }
   /// Actor, critic and both target networks; both Adam states; the update count (the policy delay's phase),
   /// the last actor loss (reported until the next actor step) and the target smoothing noise's random stream.
   void write_checkpoint(CheckpointWriter& w) const {
