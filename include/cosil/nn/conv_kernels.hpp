@@ -28,9 +28,9 @@
 
 #include <Eigen/Core>
 #include <algorithm>
-#include <atomic>
 #include <type_traits>
 
+#include "cosil/nn/kernel_switch.hpp"
 #include "cosil/nn/simd.hpp"
 #include "cosil/nn/types.hpp"
 
@@ -39,12 +39,11 @@ namespace cosil::nn {
 /// Process setting (like set_num_threads): whether Conv2d runs its products on the implicit-GEMM kernels below
 /// where a layer's shape allows (true, the default) or on Eigen's kernel with packed patches everywhere. The
 /// two compute the same sums in different orders; tests compare them and benchmarks time them side by side.
-inline std::atomic<bool>& implicit_convolutions_setting() {
-  static std::atomic<bool> on{true};
-  return on;
-}
-inline void set_implicit_convolutions(bool on) { implicit_convolutions_setting().store(on, std::memory_order_relaxed); }
-inline bool implicit_convolutions() { return implicit_convolutions_setting().load(std::memory_order_relaxed); }
+struct ImplicitConvolutionsTag {
+  static constexpr bool initially = true;
+};
+inline void set_implicit_convolutions(bool on) { KernelSwitch<ImplicitConvolutionsTag>::set(on); }
+inline bool implicit_convolutions() { return KernelSwitch<ImplicitConvolutionsTag>::get(); }
 
 }  // namespace cosil::nn
 

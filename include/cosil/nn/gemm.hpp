@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "cosil/nn/gemm_kernels.hpp"
+#include "cosil/nn/kernel_switch.hpp"
 #include "cosil/nn/parallel.hpp"
 #include "cosil/nn/simd.hpp"
 #include "cosil/nn/types.hpp"
@@ -43,12 +44,11 @@ inline std::atomic<long long>& madd_counter() {
 /// Process setting (like set_num_threads): whether float products run on Eigen's GEBP kernel instead of cosil's
 /// own (false, the default). The two compute the same sums in different orders; the tests compare them and
 /// benchmarks time them side by side (`cosil-bench update --products eigen|cosil`, `cosil-bench gemm`).
-inline std::atomic<bool>& eigen_products_setting() {
-  static std::atomic<bool> on{false};
-  return on;
-}
-inline void set_eigen_products(bool on) { eigen_products_setting().store(on, std::memory_order_relaxed); }
-inline bool eigen_products() { return eigen_products_setting().load(std::memory_order_relaxed); }
+struct EigenProductsTag {
+  static constexpr bool initially = false;
+};
+inline void set_eigen_products(bool on) { KernelSwitch<EigenProductsTag>::set(on); }
+inline bool eigen_products() { return KernelSwitch<EigenProductsTag>::get(); }
 
 /// Whether a product in S runs on cosil's kernel: float, unless set_eigen_products(true).
 template <class S>

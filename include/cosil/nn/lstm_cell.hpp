@@ -11,8 +11,7 @@
 // finite-difference tests) and under set_eigen_lstm_cell(true), the layer keeps its Eigen expressions.
 #pragma once
 
-#include <atomic>
-
+#include "cosil/nn/kernel_switch.hpp"
 #include "cosil/nn/simd.hpp"
 #include "cosil/nn/types.hpp"
 
@@ -20,12 +19,11 @@ namespace cosil::nn {
 
 /// Process setting (like set_eigen_products): whether the LSTM runs its cell as Eigen expressions instead of the
 /// fused kernel (false, the default). Tests compare the two; `cosil-bench update --cell eigen|fused` times them.
-inline std::atomic<bool>& eigen_lstm_cell_setting() {
-  static std::atomic<bool> on{false};
-  return on;
-}
-inline void set_eigen_lstm_cell(bool on) { eigen_lstm_cell_setting().store(on, std::memory_order_relaxed); }
-inline bool eigen_lstm_cell() { return eigen_lstm_cell_setting().load(std::memory_order_relaxed); }
+struct EigenLstmCellTag {
+  static constexpr bool initially = false;
+};
+inline void set_eigen_lstm_cell(bool on) { KernelSwitch<EigenLstmCellTag>::set(on); }
+inline bool eigen_lstm_cell() { return KernelSwitch<EigenLstmCellTag>::get(); }
 
 /// The element-wise functions of the cell kernels (LstmCellKernels::map).
 enum class CellFunction { exp, logistic, tanh };
