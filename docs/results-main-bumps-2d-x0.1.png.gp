@@ -3,14 +3,14 @@ set terminal pngcairo size 560,372 font "DejaVu Sans,10" noenhanced
 set output "results-main-bumps-2d-x0.1.png"
 set grid
 set key noenhanced font ",8"
-set multiplot layout 1,1 title "Bumps-2D at 10 % (rho 1): 14 of 28 cells"
+set multiplot layout 1,1 title "Bumps-2D at 10 % (rho 1): 16 of 28 cells"
 set title "bumps-2d"
 set xlabel "environment steps"
 set ylabel "success rate"
 set key below left horizontal maxcols 2
 set yrange [-0.02:1.02]
 plot "results-main-bumps-2d-x0.1.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
-     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (2 seeds)", \
+     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (4 seeds)", \
      "results-main-bumps-2d-x0.1.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
      '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil (4 seeds)", \
      "results-main-bumps-2d-x0.1.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#009E73" fs transparent solid 0.18 noborder notitle, \
