@@ -104,7 +104,8 @@ class Gru : public RecurrentParameters<S, 3> {
         }
       }
     });
-    this->finish_backward(layout, X, ws, ws.dgates.leftCols(n), ws.dgates_hh.leftCols(n), dX, parameter_gradients);
+    const ConstRef<S> dGh = ws.dgates_hh.leftCols(n);
+    this->finish_backward(layout, X, ws, ws.dgates.leftCols(n), &dGh, dX, parameter_gradients);
   }
 
   /// One step for acting: x (in × B); state.h carried (state.c unused). `scratch` avoids allocation.

@@ -29,8 +29,7 @@ class Linear {
   const Parameter<S>& weight() const { return weight_; }
   const Parameter<S>& bias() const { return bias_; }
 
-  /// Y (out × N) = W·X + b for X (in × N).
-  /// Y = W·X + b, or ReLU(W·X + b) with `relu`: the bias and the ReLU in one pass over Y, its columns split over
+  /// Y (out × N) = W·X + b for X (in × N), or ReLU(W·X + b) with `relu`: the bias and the ReLU in one pass over Y, its columns split over
   /// the engine's threads like the product's.
   void forward(const ConstRef<S>& X, MutRef<S> Y, bool relu = false) const {
     require_shape(X, in_, X.cols(), "Linear input");

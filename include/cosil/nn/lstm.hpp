@@ -94,15 +94,16 @@ class RecurrentParameters {
 
  protected:
   /// After the time loop: dW_ih += dGx·Xᵀ, dW_hh += dGh·h_{t-1}ᵀ (steps t ≥ 1 only: h_{-1} = 0), the biases, and
-  /// dX = W_ihᵀ·dGx — one product each (dGx, dGh: gradients w.r.t. the input and recurrent pre-activations).
+  /// dX = W_ihᵀ·dGx — one product each (dGx, dGh: gradients w.r.t. the input and recurrent pre-activations; dGh
+  /// null where they are the same, the LSTM's, whose one bias-gradient sum then serves both biases).
   void finish_backward(const nn::PackedLayout& layout, const ConstRef<S>& X, RecurrentWorkspace<S>& ws,
-                       const ConstRef<S>& dGx, const ConstRef<S>& dGh, MutRef<S>* dX, bool parameter_gradients) {
+                       const ConstRef<S>& dGx, const ConstRef<S>* dGh, MutRef<S>* dX, bool parameter_gradients) {
     const Index n = ws.columns;
     if (parameter_gradients) {
       gemm<S>(S(1), dGx, false, X, true, S(1), weight_ih_.grad);
       const Index b0 = layout.batch_size(0);  // steps t ≥ 1 start at column B
-      if (n > b0) gemm<S>(S(1), dGh.rightCols(n - b0), false, ws.previous.middleCols(b0, n - b0), true, S(1), weight_hh_.grad);
-      if (dGx.data() == dGh.data() && dGx.cols() == dGh.cols()) {
+      if (n > b0) gemm<S>(S(1), (dGh != nullptr ? *dGh : dGx).rightCols(n - b0), false, ws.previous.middleCols(b0, n - b0), true, S(1), weight_hh_.grad);
+      if (dGh == nullptr) {
         // The LSTM's gates take b_ih + b_hh together (one dG for both): the sum once, added to each.
         auto sum = ws.bias_sum.leftCols(1);
         sum.setZero();
@@ -111,7 +112,7 @@ class RecurrentParameters {
         bias_hh_.grad += sum;
       } else {
         add_row_sums<S>(dGx, bias_ih_.grad);
-        add_row_sums<S>(dGh, bias_hh_.grad);
+        add_row_sums<S>(*dGh, bias_hh_.grad);
       }
     }
     if (dX != nullptr) gemm<S>(S(1), weight_ih_.value, true, dGx, false, S(0), *dX);
@@ -255,8 +256,8 @@ class Lstm : public RecurrentParameters<S, 4> {
         }
       }
     });
-    // the LSTM's input and recurrent pre-activations are the same sum: one gradient serves both
-    this->finish_backward(layout, X, ws, ws.dgates.leftCols(n), ws.dgates.leftCols(n), dX, parameter_gradients);
+    // the LSTM's input and recurrent pre-activations are the same sum: one gradient serves both (dGh null)
+    this->finish_backward(layout, X, ws, ws.dgates.leftCols(n), nullptr, dX, parameter_gradients);
   }
 
   /// One step for acting: x (in × B), state (h, c) carried; the output is state.h.
