@@ -32,15 +32,19 @@ nn::Matrix<float> random_matrix(nn::Index rows, nn::Index cols, std::mt19937& ge
 
 int gemm_main(int argc, char** argv) {
   const Options opt(argc, argv, 2, {{"kernel", "both"}, {"shape", "car-flag"}, {"iters", "20"}});
+  // --kernel all adds the bf16 kernel (cosil/nn/gemm_bf16.hpp) where the CPU has AVX512-BF16
   if (opt.help()) {
     std::printf(
         "cosil-bench gemm: one thread's matrix products on Eigen's kernel and on cosil's\n"
-        "  --kernel eigen|cosil|both   (cosil: on the CPU's widest set, simd::selected_isa; COSIL_ISA lowers it)\n"
+        "  --kernel eigen|cosil|both|bf16|all   (cosil: on the CPU's widest set, simd::selected_isa; COSIL_ISA lowers it;\n"
+        "                               bf16: operands rounded to bfloat16, fp32 sums, AVX512-BF16 only; all: the three)\n"
         "  --shape car-flag | MxNxK[t..] (t after a size: that operand transposed, e.g. 128x5120x512ta)\n%s",
         opt.usage().c_str());
     return 0;
   }
-  const std::string kernel = opt.choice("kernel", {"eigen", "cosil", "both"});
+  const std::string kernel = opt.choice("kernel", {"eigen", "cosil", "both", "bf16", "all"});
+  if ((kernel == "bf16" || kernel == "all") && !nn::bf16::available())
+    throw Error("--kernel = " + kernel + ": this CPU has no AVX512-BF16 (or this build is not GCC on x86-64)");
   const int iters = opt.integer("iters", 1, 100000);
   std::vector<ProductShape> shapes;
   if (opt.str("shape") == "car-flag") {
@@ -66,10 +70,9 @@ int gemm_main(int argc, char** argv) {
   }
   const nn::simd::Isa isa = nn::simd::selected_isa<float>();
   std::vector<std::string> kernels;
-  if (kernel != "cosil") kernels.push_back("eigen");
-  if (kernel != "eigen") {
-    kernels.push_back("cosil");
-  }
+  if (kernel == "eigen" || kernel == "both" || kernel == "all") kernels.push_back("eigen");
+  if (kernel == "cosil" || kernel == "both" || kernel == "all") kernels.push_back("cosil");
+  if (kernel == "bf16" || kernel == "all") kernels.push_back("bf16");
   std::mt19937 gen(1);
   for (const ProductShape& s : shapes) {
     const nn::Matrix<float> A = s.ta ? random_matrix(s.k, s.m, gen) : random_matrix(s.m, s.k, gen);
@@ -79,6 +82,10 @@ int gemm_main(int argc, char** argv) {
     const nn::Index whole = s.m - s.m % nn::gemm_kernels::vector_size<float>(isa);
     for (const std::string& k : kernels) {
       auto product = [&] {
+        if (k == "bf16") {
+          nn::bf16::multiply(true, s.ta, s.tb, s.m, s.n, s.k, 1.0f, A.data(), A.rows(), nullptr, B.data(), B.rows(), C.data(), C.rows());
+          return;
+        }
         if (k == "eigen") {
           nn::detail::eigen_gemm(s.ta, s.tb, s.m, s.n, s.k, 1.0f, A.data(), A.rows(), B.data(), B.rows(), C.data(), C.rows());
           return;
@@ -99,7 +106,8 @@ int gemm_main(int argc, char** argv) {
       const double t = median(times);
       JsonLine j;
       j.field("bench", "gemm").field("shape", std::to_string(s.m) + "x" + std::to_string(s.n) + "x" + std::to_string(s.k) + (s.ta ? "ta" : "") + (s.tb ? "tb" : ""))
-          .field("product", s.name).field("kernel", k).field("isa", k == "eigen" ? "build flags" : nn::simd::isa_name(isa))
+          .field("product", s.name).field("kernel", k)
+          .field("isa", k == "eigen" ? "build flags" : k == "bf16" ? "avx512-bf16" : nn::simd::isa_name(isa))
           .field("us_per_product", t * 1e6).field("gflops_per_s", 2.0 * static_cast<double>(s.m * s.n * s.k) / t / 1e9)
           .field("build_flags", COSIL_BUILD_FLAGS);
       std::printf("%s\n", j.str().c_str());

@@ -54,7 +54,7 @@ int train_main(int argc, char** argv) {
 #else
   const Options opt(argc, argv, 2,
                     {{"domain", "car-flag"}, {"method", "cosil"}, {"env-steps", "2000"}, {"updates-per-step", "domain"},
-                     {"threads", "1"}, {"seed", "0"}, {"batch", "domain"}, {"keep", "no"}});
+                     {"threads", "1"}, {"seed", "0"}, {"batch", "domain"}, {"precision", "fp32"}, {"keep", "no"}});
   if (opt.help()) {
     std::printf("cosil-bench train: a short `cosil train` run (%s) — env steps/s, updates/s and the loop's time by part\n"
                 "  --updates-per-step / --batch: 'domain' keeps the domain's default; --keep yes keeps the run folder\n%s",
@@ -62,10 +62,11 @@ int train_main(int argc, char** argv) {
     return 0;
   }
   const int steps = opt.integer("env-steps", 1, 100000000), threads = opt.integer("threads", 1, 256);
+  const std::string precision = opt.choice("precision", {"fp32", "bf16"});
   const auto out = std::filesystem::temp_directory_path() / ("cosil-bench-train-" + std::to_string(::getpid()));
   std::vector<std::string> args = {COSIL_PROGRAM, "train", "--domain", opt.str("domain"), "--method", opt.str("method"),
                                    "--env-steps", std::to_string(steps), "--threads", std::to_string(threads),
-                                   "--seed", opt.str("seed"), "--out", out.string(), "--overwrite"};
+                                   "--seed", opt.str("seed"), "--precision", precision, "--out", out.string(), "--overwrite"};
   if (opt.str("updates-per-step") != "domain") args.insert(args.end(), {"--updates-per-step", opt.str("updates-per-step")});
   if (opt.str("batch") != "domain") args.insert(args.end(), {"--batch", opt.str("batch")});
   std::vector<char*> cargv;
@@ -100,6 +101,7 @@ int train_main(int argc, char** argv) {
   const double load = std::max(0.0, (static_cast<double>(after.machine_busy - before.machine_busy) / hz - mine) / (cpus * wall));
   JsonLine j;
   j.field("bench", "train").field("domain", opt.str("domain")).field("method", opt.str("method")).field("threads", threads)
+      .field("precision", precision)
       .raw("env_steps", summary_value(summary, "env_steps")).raw("updates", summary_value(summary, "updates"))
       .raw("episodes", summary_value(summary, "episodes")).raw("wall_seconds", summary_value(summary, "wall_seconds"))
       .raw("env_steps_per_second", summary_value(summary, "env_steps_per_second"))

@@ -31,7 +31,9 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   const std::string conv = opt.choice("conv", {"implicit", "packed"});
   const std::string products = opt.choice("products", {"cosil", "eigen"});
   const std::string cell = opt.choice("cell", {"fused", "eigen"});
+  const std::string precision = opt.choice("precision", {"fp32", "bf16"});
   nn::set_num_threads(threads);
+  nn::set_bf16_products(precision == "bf16");          // bf16 operands, fp32 sums (cosil/nn/gemm_bf16.hpp)
   nn::set_implicit_convolutions(conv == "implicit");  // the convolutions' products (cosil/nn/conv_kernels.hpp)
   nn::set_eigen_products(products == "eigen");         // the other products (cosil/nn/gemm.hpp)
   nn::set_eigen_lstm_cell(cell == "eigen");            // the LSTM cell's element-wise work (cosil/nn/lstm_cell.hpp)
@@ -96,8 +98,8 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
       .field("memory", Memory::name).field("threads", threads).field("T", T).field("B", B).field("lengths", lengths)
       .field("conv", conv)
       .field("conv_isa", conv == "implicit" ? nn::simd::isa_name(nn::simd::selected_isa<float>()) : "eigen-gebp")
-      .field("products", products)
-      .field("products_isa", products == "cosil" ? nn::simd::isa_name(nn::simd::selected_isa<float>()) : "build flags")
+      .field("products", products).field("precision", precision)
+      .field("products_isa", precision == "bf16" ? "avx512-bf16" : products == "cosil" ? nn::simd::isa_name(nn::simd::selected_isa<float>()) : "build flags")
       .field("cell", std::string(Memory::name) != "lstm" ? "none" : cell == "fused" && nn::lstm_cell::fused<float>(128) ? "fused" : "eigen")
       .field("mean_valid_length", valid / iters).field("warmup", warmup).field("iters", iters)
       .field("ms_per_update", 1e3 * med).field("ms_min", 1e3 * *std::min_element(times.begin(), times.end()))
@@ -132,7 +134,7 @@ int dispatch(const Options& opt) {
 int update_main(int argc, char** argv) {
   const Options opt(argc, argv, 2,
                     {{"case", "car-flag"}, {"method", "cosil"}, {"memory", "lstm"}, {"lengths", "full"}, {"threads", "1"},
-                     {"batch", "32"}, {"T", "case"}, {"conv", "implicit"}, {"products", "cosil"}, {"cell", "fused"}, {"warmup", "3"}, {"iters", "20"}, {"seed", "0"}});
+                     {"batch", "32"}, {"T", "case"}, {"conv", "implicit"}, {"products", "cosil"}, {"cell", "fused"}, {"precision", "fp32"}, {"warmup", "3"}, {"iters", "20"}, {"seed", "0"}});
   if (opt.help()) {
     std::printf("cosil-bench update: one full update of a method of the method table (--method %s; cosil and sac vs\n"
                 "torch_cosil_update.py, td3 and dagger vs bench/torch_method_update.py)\n%s",

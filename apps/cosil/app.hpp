@@ -32,6 +32,7 @@ struct DomainInfo {
 struct RunOptions {
   std::string domain, method = "cosil", memory = "lstm";
   int threads = 1;
+  std::string precision = "fp32";  ///< of the float products: fp32 | bf16 (nn::set_bf16_products)
   LearnerConfig learner;
   TrainConfig train;
 };
@@ -44,6 +45,17 @@ void visit_fields(C& o, V&& v) {
   v("method", o.method, "the method (cosil methods)");
   v("memory", o.memory, "lstm | gru | none");
   v("threads", o.threads, "threads of the engine");
+  v("precision", o.precision, "fp32 | bf16: the float products' operands rounded to bfloat16, sums in fp32 (AVX512-BF16 CPUs only)");
+}
+
+/// Sets the engine's product precision for the run (before any weight is packed); a value other than fp32 or bf16,
+/// or bf16 on a CPU without AVX512-BF16, is refused naming it.
+inline void use_precision(const std::string& precision) {
+  if (precision != "fp32" && precision != "bf16")
+    throw Error("precision = '" + precision + "': must be fp32 or bf16");
+  if (precision == "bf16" && !nn::bf16::available())
+    throw Error("precision = 'bf16': this CPU has no AVX512-BF16 (or this build is not GCC on x86-64); use fp32");
+  nn::set_bf16_products(precision == "bf16");
 }
 
 /// summary.json's description of the run: every field of the three configurations.
@@ -85,6 +97,7 @@ inline RunOptions read_run_config(const std::filesystem::path& dir) {
                                    {"ppo_decay", record::format(defaults.ppo_decay)}})
     kv.absent_means(key, value);  // the on-policy keys (cosil 0.1.0 before PPO)
   kv.absent_means("envs", record::format(TrainConfig{}.envs));
+  kv.absent_means("precision", "fp32");  // before bf16 products
   kv.absent_means("eval_envs", "1");  // runs of cosil 0.1.0 before batched evaluation played one episode at a time
   RunOptions o;
   kv.fill(o);
@@ -94,6 +107,7 @@ inline RunOptions read_run_config(const std::filesystem::path& dir) {
   o.train.out = dir;
   o.learner.validate();
   o.train.validate();
+  if (o.precision != "fp32" && o.precision != "bf16") throw Error(file.string() + ": precision = '" + o.precision + "': must be fp32 or bf16");
   return o;
 }
 

@@ -160,6 +160,7 @@ int resume(const Args& a) {
   o.train.resume = true;
   const DomainEntry& d = find_domain(o.domain);
   nn::set_num_threads(o.threads);
+  use_precision(o.precision);
   const RunFolderLock lock(o.train.out);
   return d.train(o);
 }
@@ -224,6 +225,7 @@ int train(int argc, char** argv) {
   };
   as_flags([&] { l.validate(); });
   as_flags([&] { t.validate(); });
+  as_flags([&] { use_precision(o.precision); });
   nn::set_num_threads(o.threads);
   // one run per folder: the lock first (a second run on it is refused), then the check for an old run's files
   const RunFolderLock lock(t.out);
@@ -252,6 +254,7 @@ int eval(int argc, char** argv) {
   o.train.eval_envs = static_cast<int>(a.integer("envs", TrainConfig{}.eval_envs, 1, 4096));
   const auto seed = static_cast<std::uint64_t>(a.integer("seed", static_cast<long>(o.train.seed) + 1, 0, 1L << 40));
   nn::set_num_threads(static_cast<int>(a.integer("threads", 1, 1, 256)));
+  use_precision(o.precision);  // the run's: its policy is played as it was trained
   return d.eval(o, dir, episodes, seed);
 }
 
@@ -429,8 +432,9 @@ int inspect(int argc, char** argv) {
     try {
       if (f.filename() == "run.cfg") {
         const RunOptions o = read_run_config(f.has_parent_path() ? f.parent_path() : std::filesystem::path("."));
-        std::printf("%s: run configuration: %s, %s, memory %s, seed %llu, %d thread(s)\n", f.string().c_str(), o.domain.c_str(),
-                    o.method.c_str(), o.memory.c_str(), static_cast<unsigned long long>(o.train.seed), o.threads);
+        std::printf("%s: run configuration: %s, %s, memory %s, seed %llu, %d thread(s), %s products\n", f.string().c_str(),
+                    o.domain.c_str(), o.method.c_str(), o.memory.c_str(), static_cast<unsigned long long>(o.train.seed), o.threads,
+                    o.precision.c_str());
         continue;
       }
       const auto bytes = io::read_all(f);

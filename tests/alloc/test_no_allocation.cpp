@@ -102,6 +102,18 @@ TEST_CASE("the same update on Eigen's products (set_eigen_products) allocates no
   cosil::nn::set_eigen_products(false);
 }
 
+TEST_CASE("the same update on bf16 products (set_bf16_products) allocates nothing after the first call", "[alloc][bf16]") {
+  if (!cosil::nn::bf16::available()) {
+    WARN("not run: this CPU has no AVX512-BF16");
+    return;
+  }
+  using Agent = cosil::Learner<cosil::SquaredDistance, cosil::Box<1>, cosil::memory::Lstm<128>>;
+  cosil::nn::set_bf16_products(true);
+  CHECK(allocations_per_update<Agent, cosil::ObservationSpace<float, 3>, cosil::Box<1>>(1) == 0);
+  CHECK(allocations_per_update<Agent, cosil::ObservationSpace<float, 3>, cosil::Box<1>>(2) == 0);
+  cosil::nn::set_bf16_products(false);
+}
+
 TEST_CASE("a full update allocates nothing after the first call (discrete SAC, GRU, Minigrid CNN)", "[alloc]") {
   using Agent = cosil::Learner<cosil::Entropy, cosil::Discrete<3>, cosil::memory::Gru<128>>;
   CHECK(allocations_per_update<Agent, cosil::ObservationSpace<std::uint8_t, 7, 7, 3>, cosil::Discrete<3>>(1) == 0);

@@ -55,6 +55,21 @@ grep -q "^eval_envs=32$" "$dir/cosil-lstm/run.cfg" || fail "run.cfg does not rec
 echo "ok: cosil eval plays its episodes side by side as one at a time (return $(field "$bat" return)), run.cfg records eval_envs"
 passed=$((passed + 1))
 expect_refusal "--envs = '0'" "$cosil" eval --run "$dir/cosil-lstm" --envs 0
+# the products' precision: fp32 by default and recorded; bf16 where the CPU has AVX512-BF16 (run, recorded, resumed
+# from its record, evaluated), refused by name where it has not; any other value refused
+grep -q "^precision=fp32$" "$dir/cosil-lstm/run.cfg" || fail "run.cfg does not record precision=fp32"
+expect_refusal "--precision = 'bf8': must be fp32 or bf16" "$cosil" train "${tiny[@]}" --precision bf8 --out "$dir/x"
+if grep -qw avx512_bf16 /proc/cpuinfo 2>/dev/null; then
+  "$cosil" train "${tiny[@]}" --precision bf16 --out "$dir/bf16" >/dev/null
+  grep -q "^precision=bf16$" "$dir/bf16/run.cfg" && grep -q '"products": "bf16"' "$dir/bf16/summary.json" || fail "a bf16 run's record"
+  "$cosil" train --resume "$dir/bf16" | grep -q "the run had finished" || fail "a bf16 run does not resume from its record"
+  "$cosil" eval --run "$dir/bf16" --episodes 2 >/dev/null || fail "cosil eval of a bf16 run"
+  cmp -s "$dir/bf16/policy.cosil" "$dir/cosil-lstm/policy.cosil" && fail "the bf16 run's policy is the fp32 run's, bit for bit"
+  echo "ok: --precision bf16 trains (recorded in run.cfg and summary.json), resumes and evaluates; its policy is not fp32's"
+  passed=$((passed + 1))
+else
+  expect_refusal "this CPU has no AVX512-BF16" "$cosil" train "${tiny[@]}" --precision bf16 --out "$dir/x"
+fi
 expect_refusal "--sim2real: the sim-to-real noise is Block-Picking's" "$cosil" train "${tiny[@]}" --sim2real --out "$dir/x"
 expect_refusal "--divergence-form = 'tanh'" "$cosil" train "${tiny[@]}" --divergence-form tanh --out "$dir/x"
 "$cosil" train "${tiny[@]}" --method cosil --divergence-form reference --out "$dir/reference" >/dev/null

@@ -12,15 +12,18 @@
 // runs AVX-512 or AVX2 code; under -march=native it is compiled for the same vectors as Eigen's and measured
 // 1.25–1.5× faster on the update's products (docs/performance.md). It takes whole vectors of rows; the last m mod 8
 // (or 16) rows of a product, double (the finite-difference tests) and `set_eigen_products(true)` use Eigen's.
+// With set_bf16_products(true) every float product runs on the bf16 kernel instead (cosil/nn/gemm_bf16.hpp).
 #pragma once
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <atomic>
 #include <cstddef>
+#include <cstdint>
 #include <type_traits>
 #include <vector>
 
+#include "cosil/nn/gemm_bf16.hpp"
 #include "cosil/nn/gemm_kernels.hpp"
 #include "cosil/nn/kernel_switch.hpp"
 #include "cosil/nn/parallel.hpp"
@@ -122,6 +125,12 @@ void zero(Index m, Index n, S* c, Index ldc) {
 template <class S>
 void gemm_dispatch(bool accumulate, bool ta, bool tb, Index m, Index n, Index k, S alpha, const S* a, Index lda,
                    const S* b, Index ldb, S* c, Index ldc) {
+  if constexpr (std::is_same_v<S, float>) {
+    if (bf16_products()) {  // every row on the bf16 kernel (it pads a last partial vector itself)
+      bf16::multiply(accumulate, ta, tb, m, n, k, alpha, a, lda, nullptr, b, ldb, c, ldc);
+      return;
+    }
+  }
   if (own_products<S>()) {
     const simd::Isa isa = simd::selected_isa<S>();
     const Index whole = m - m % gemm_kernels::vector_size<S>(isa);
@@ -190,7 +199,8 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
 /// A left operand packed once into a GEMM kernel's format, for products repeated with many small right operands:
 /// the recurrent product W_hh·h_{t-1} of every time step (and W_hhᵀ·δ in the backward pass). A product that packed
 /// it would repack the 512 × 128 weight at every step — as much memory traffic as the step's arithmetic.
-/// `pack` prepares `multiply`, on the kernel gemm() uses (cosil's where own_products, else Eigen's);
+/// `pack` prepares `multiply`, on the kernel gemm() uses (the bf16 kernel while bf16_products, cosil's where
+/// own_products, else Eigen's);
 /// `pack_for_packed_rhs` prepares `multiply_packed`, Eigen's kernel on a right operand already in Eigen's panel
 /// format (Conv2d's packed path). Both multiplies are thread-safe (read-only on the packed panels), so the threads
 /// of a time loop share one PackedLhs.
@@ -200,6 +210,17 @@ class PackedLhs {
   /// Packs op(A) = A (trans = false) or Aᵀ (m × k) for `multiply`.
   void pack(const ConstRef<S>& A, bool trans) {
     set_shape(A, trans);
+    bf16_ = false;
+    if constexpr (std::is_same_v<S, float>) {
+      if (bf16_products()) {  // packed for the bf16 kernel, every row (set_bf16_products)
+        bf16_ = true;
+        own_ = eigen_packed_ = false;
+        const auto words = static_cast<std::size_t>(bf16::packed_words(m_, k_));
+        if (bf16_block_.size() < words) bf16_block_.resize(words);
+        bf16::pack(A.data(), A.outerStride(), trans, m_, k_, bf16_block_.data());
+        return;
+      }
+    }
     own_ = own_products<S>();
     if (!own_) {
       pack_eigen(A, trans);
@@ -219,7 +240,7 @@ class PackedLhs {
   /// Packs op(A) in Eigen's panel format for `multiply_packed`.
   void pack_for_packed_rhs(const ConstRef<S>& A, bool trans) {
     set_shape(A, trans);
-    own_ = false;
+    own_ = bf16_ = false;
     pack_eigen(A, trans);
   }
   Index rows() const { return m_; }
@@ -248,6 +269,13 @@ class PackedLhs {
       return;
     }
     COSIL_COUNT_MADDS(m_, n, k_);
+    if constexpr (std::is_same_v<S, float>) {
+      if (bf16_) {
+        bf16::multiply(beta == S(1), false, false, m_, n, k_, alpha, nullptr, 0, bf16_block_.data(), B.data(), B.outerStride(),
+                       C.data(), C.outerStride());
+        return;
+      }
+    }
     if (own_) {  // C is written, not read, where beta is 0 (as in gemm())
       if (whole_ > 0)
         gemm_kernels::multiply<S>(isa_, beta == S(1), false, false, whole_, n, k_, alpha, nullptr, 0, own_block_.data(), B.data(),
@@ -292,8 +320,10 @@ class PackedLhs {
 
   std::vector<S, Eigen::aligned_allocator<S>> block_;  // Eigen's panel format (multiply_packed; multiply on Eigen's kernel)
   std::vector<S, Eigen::aligned_allocator<S>> own_block_;  // cosil's kernel's packing of op(A), then its last rows column-major
+  std::vector<std::uint32_t> bf16_block_;  // the bf16 kernel's packing of op(A) (bf16_: packed while set_bf16_products)
   bool own_ = false;           // multiply on cosil's kernel (own_products when packed), else Eigen's on block_
   bool eigen_packed_ = false;  // block_ holds the last packed op(A)
+  bool bf16_ = false;          // multiply on the bf16 kernel (bf16_products when packed)
   simd::Isa isa_ = simd::Isa::portable;
   Index m_ = 0, k_ = 0, whole_ = 0;
 };

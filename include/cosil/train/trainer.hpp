@@ -57,6 +57,7 @@
 #include "cosil/core/state_features.hpp"
 #include "cosil/core/version.hpp"
 #include "cosil/learner/agent.hpp"
+#include "cosil/nn/gemm_bf16.hpp"
 #include "cosil/nn/parallel.hpp"
 #include "cosil/replay/episode_replay.hpp"
 #include "cosil/train/config.hpp"
@@ -732,7 +733,8 @@ class Trainer {
     j << "{\n  \"cosil_version\": \"" << version << "\",\n  \"build_flags\": \"" << COSIL_BUILD_FLAGS << "\",\n  \"agent\": \""
       << AgentT::method << "\",\n";
     if (!describe_.empty()) j << "  " << describe_ << ",\n";
-    j << "  \"seed\": " << config_.seed << ",\n  \"threads\": " << nn::num_threads() << ",\n  \"env_steps_budget\": " << total_
+    j << "  \"seed\": " << config_.seed << ",\n  \"threads\": " << nn::num_threads()
+      << ",\n  \"products\": \"" << (nn::bf16_products() ? "bf16" : "fp32") << "\",\n  \"env_steps_budget\": " << total_
       << ",\n  \"env_steps\": " << result_.env_steps << ",\n  \"episodes\": " << result_.episodes << ",\n  \"updates\": " << result_.updates
       << ",\n  \"wall_seconds\": " << detail::format_double(wall)
       << ",\n  \"collection_wall_seconds\": " << detail::format_double(result_.collection_seconds)
@@ -806,6 +808,7 @@ class Trainer {
   /// description of the run (the program's run configuration), one "key = value" per line.
   std::string identity() const {
     std::string text = std::string("method = ") + AgentT::method + "\nthreads = " + std::to_string(nn::num_threads()) + "\n";
+    if (nn::bf16_products()) text += "products = bf16\n";  // only then: checkpoints written before bf16 existed still match
     record::append_lines(config_, text);
     return text + "run = " + describe_ + "\n";
   }
