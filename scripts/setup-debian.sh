@@ -11,7 +11,7 @@ set -euo pipefail
 
 core=(cmake ninja-build g++ libeigen3-dev catch2 gnuplot-nox libtomlplusplus-dev)  # cosil plot, cosil sweep
 adapters=(libmujoco-dev libqhull-dev libbox2d-dev libbullet-dev)
-bench=(python3-torch python3-numpy libopenblas0-openmp)
+bench=(python3-torch python3-numpy libopenblas0-openmp libxsmm-dev libdnnl-dev)  # the last two: cosil-bench-libs
 fuzz=(clang-14 libfuzzer-14-dev)
 slurm=(slurmctld slurmd slurm-client munge)
 

@@ -17,7 +17,8 @@
 // wide kernels, cosil/nn/simd.hpp): the tile is that of the float kernel (gemm_tiles.hpp) — up to 4 vectors of 16
 // rows × 6 columns of float accumulators — over *pairs* of depth steps. op(A) is packed block by block (256 rows ×
 // 256 depth steps): for each pair (q, q+1), 16 rows' two values side by side in one 32-bit lane; op(B) is packed
-// strip by strip (6 columns), one 32-bit word (the pair) per column, broadcast to every lane. Rows are padded to a
+// once per depth block, strip by strip (6 columns), one 32-bit word (the pair) per column, broadcast to every lane.
+// A tile (64 rows × 128 pairs, 32 KB) stays in L1 while it runs over every strip. Rows are padded to a
 // whole vector and the depth to an even count with zeros, so any m, n, k runs here (no Eigen remainder), and
 // the padded rows are never stored. Every entry of C sums its pairs in one fixed order whatever the split of C into
 // rows (at multiples of 16) or columns, so the threads of gemm() change no bit, as in float.
@@ -158,19 +159,20 @@ inline constexpr Index strip_pairs = depth_block / 2;
 /// NP columns of op(B) from its column j over depth [q0, q0 + kc), packed as one word per pair and column, in the
 /// order its reads are cheapest: op(B)[q, j] = b[j·ldb + q] (tb false: a column's depth steps are contiguous) goes
 /// column by column, word (t, c) at out[c·strip_pairs + t]; b[q·ldb + j] (tb true: a step's columns are contiguous)
-/// goes step by step, word (t, c) at out[t·NP + c]. `strides` says which (the tile reads both).
+/// goes step by step, word (t, c) at out[t·NP + c]. strip_strides says which (the tile reads both).
 struct StripStrides {
   Index pair, column;
 };
+inline StripStrides strip_strides(bool tb, Index np) { return tb ? StripStrides{np, 1} : StripStrides{1, strip_pairs}; }
 template <int NP>
-StripStrides pack_strip(const float* b, Index ldb, bool tb, Index q0, Index kc, std::uint32_t* out) {
+void pack_strip(const float* b, Index ldb, bool tb, Index q0, Index kc, std::uint32_t* out) {
   const Index tp = (kc + 1) / 2;
   if (!tb) {
     for (int c = 0; c < NP; ++c) {
       const float* src = b + c * ldb + q0;
       for (Index t0 = 0; t0 < tp; t0 += 16) _mm512_storeu_si512(out + c * strip_pairs + t0, consecutive_pairs(src + 2 * t0, kc - 2 * t0));
     }
-    return {1, strip_pairs};
+    return;
   }
   const __mmask16 cols = first_lanes(NP);
   for (Index t = 0; t < tp; ++t) {
@@ -179,7 +181,6 @@ StripStrides pack_strip(const float* b, Index ldb, bool tb, Index q0, Index kc, 
     const __m512 y = 2 * t + 1 < kc ? _mm512_maskz_loadu_ps(cols, row + ldb) : _mm512_setzero_ps();
     _mm512_mask_storeu_epi32(out + t * NP, cols, interleave_pairs(x, y));
   }
-  return {NP, 1};
 }
 
 /// C[:, j] (+)= alpha·Σ_t pairs for MP vectors of rows × NP columns over tp pairs; `rows` of the tile's 16·MP rows
@@ -213,18 +214,22 @@ void tile(const std::uint32_t* ap, const std::uint32_t* bp, StripStrides s, Inde
     }
 }
 
-/// The tiles of one packed strip over a packed block of mc real rows.
+/// One tile of h = 16, 32 or 64 rows (`rows` of them real) of a packed block against one packed strip.
 template <int NP>
-void strip(const std::uint32_t* ablock, Index mc, Index tp, const std::uint32_t* bp, StripStrides s, float alpha, bool add, float* c,
-           Index ldc) {
-  const Index mp = padded_rows(mc);
-  for (Index i = 0; i < mp;) {
-    const Index h = tile_rows(mp, i);
-    const std::uint32_t* at = ablock + i * tp;
-    if (h == 64) tile<4, NP>(at, bp, s, tp, alpha, add, mc - i, c + i, ldc);
-    else if (h == 32) tile<2, NP>(at, bp, s, tp, alpha, add, mc - i, c + i, ldc);
-    else tile<1, NP>(at, bp, s, tp, alpha, add, mc - i, c + i, ldc);
-    i += h;
+void tile_of_height(Index h, const std::uint32_t* at, const std::uint32_t* bp, StripStrides s, Index tp, float alpha, bool add,
+                    Index rows, float* c, Index ldc) {
+  if (h == 64) tile<4, NP>(at, bp, s, tp, alpha, add, rows, c, ldc);
+  else if (h == 32) tile<2, NP>(at, bp, s, tp, alpha, add, rows, c, ldc);
+  else tile<1, NP>(at, bp, s, tp, alpha, add, rows, c, ldc);
+}
+
+/// The strips' widths: 6 columns while they fit, then 4, 2, 1 (calls f(j, width) in order).
+template <class F>
+void for_each_strip(Index n, F&& f) {
+  for (Index j = 0; j < n;) {
+    const Index left = n - j, w = left >= columns ? columns : left >= 4 ? 4 : left >= 2 ? 2 : 1;
+    f(j, w);
+    j += w;
   }
 }
 
@@ -239,16 +244,29 @@ inline void pack(const float* a, Index lda, bool ta, Index m, Index k, std::uint
 
 inline void multiply(bool accumulate, bool ta, bool tb, Index m, Index n, Index k, float alpha, const float* a, Index lda,
                      const std::uint32_t* prepacked, const float* b, Index ldb, float* c, Index ldc) {
-  static thread_local std::vector<std::uint32_t> block;  // one row block × depth block of op(A), grow-only
-  alignas(64) std::uint32_t bstrip[strip_pairs * columns];
+  // grow-only: one row block × depth block of op(A), and every strip of op(B) of one depth block (strip s at
+  // s·strip_words), packed once per depth block and read by every tile
+  static thread_local std::vector<std::uint32_t> block, strips;
+  constexpr Index strip_words = strip_pairs * columns;
+  const auto strip_count = static_cast<std::size_t>(n / columns + 3);
+  if (strips.size() < strip_count * strip_words) strips.resize(strip_count * strip_words);
   if (prepacked == nullptr && block.size() < static_cast<std::size_t>(row_block * (depth_block / 2)))
     block.resize(static_cast<std::size_t>(row_block * (depth_block / 2)));
   const Index mp_all = padded_rows(m);
   for (Index q0 = 0; q0 < k; q0 += depth_block) {
     const Index kc = std::min(depth_block, k - q0), tp = (kc + 1) / 2;
     const bool add = accumulate || q0 > 0;
+    Index count = 0;
+    for_each_strip(n, [&](Index j, Index w) {
+      const float* bj = tb ? b + j : b + j * ldb;
+      std::uint32_t* out = strips.data() + count++ * strip_words;
+      if (w == 6) pack_strip<6>(bj, ldb, tb, q0, kc, out);
+      else if (w == 4) pack_strip<4>(bj, ldb, tb, q0, kc, out);
+      else if (w == 2) pack_strip<2>(bj, ldb, tb, q0, kc, out);
+      else pack_strip<1>(bj, ldb, tb, q0, kc, out);
+    });
     for (Index i0 = 0; i0 < m; i0 += row_block) {
-      const Index mc = std::min(row_block, m - i0);
+      const Index mc = std::min(row_block, m - i0), mp = padded_rows(mc);
       const std::uint32_t* ablock;
       if (prepacked != nullptr) {
         ablock = prepacked + (q0 / 2) * mp_all + i0 * tp;
@@ -256,23 +274,20 @@ inline void multiply(bool accumulate, bool ta, bool tb, Index m, Index n, Index 
         pack_block(a, lda, ta, i0, q0, mc, kc, block.data());
         ablock = block.data();
       }
-      for (Index j = 0; j < n;) {
-        const Index left = n - j;
-        const float* bj = tb ? b + j : b + j * ldb;
-        float* cij = c + j * ldc + i0;
-        if (left >= columns) {
-          strip<columns>(ablock, mc, tp, bstrip, pack_strip<columns>(bj, ldb, tb, q0, kc, bstrip), alpha, add, cij, ldc);
-          j += columns;
-        } else if (left >= 4) {
-          strip<4>(ablock, mc, tp, bstrip, pack_strip<4>(bj, ldb, tb, q0, kc, bstrip), alpha, add, cij, ldc);
-          j += 4;
-        } else if (left >= 2) {
-          strip<2>(ablock, mc, tp, bstrip, pack_strip<2>(bj, ldb, tb, q0, kc, bstrip), alpha, add, cij, ldc);
-          j += 2;
-        } else {
-          strip<1>(ablock, mc, tp, bstrip, pack_strip<1>(bj, ldb, tb, q0, kc, bstrip), alpha, add, cij, ldc);
-          j += 1;
-        }
+      // tile by tile (a tile's 64 rows × 128 pairs, 32 KB, stay in L1), each over every strip (from L2 or L3)
+      for (Index i = 0, h = 0; i < mp; i += h) {
+        h = tile_rows(mp, i);
+        const std::uint32_t* at = ablock + i * tp;
+        Index s = 0;
+        for_each_strip(n, [&](Index j, Index w) {
+          const std::uint32_t* bp = strips.data() + s++ * strip_words;
+          const StripStrides strides = strip_strides(tb, w);
+          float* cij = c + j * ldc + i0 + i;
+          if (w == 6) tile_of_height<6>(h, at, bp, strides, tp, alpha, add, mc - i, cij, ldc);
+          else if (w == 4) tile_of_height<4>(h, at, bp, strides, tp, alpha, add, mc - i, cij, ldc);
+          else if (w == 2) tile_of_height<2>(h, at, bp, strides, tp, alpha, add, mc - i, cij, ldc);
+          else tile_of_height<1>(h, at, bp, strides, tp, alpha, add, mc - i, cij, ldc);
+        });
       }
     }
   }

@@ -119,6 +119,12 @@ struct GemmKernels {
     }
   }
 
+  /// The largest packed tile of op(A) (tile rows × depth block) read tile by tile over all the strips (L1 is 32 KB
+  /// or more on the CPUs of these sets; 48 KB on Zen 5): the input projections' 64 × 128 floats. Deeper tiles are
+  /// read strip by strip (measured on Zen 5: 1.1× for the input projection, 0.97× for the weight gradient's
+  /// 64 × 256 tiles read tile by tile).
+  static constexpr Index l1_tile_bytes = 32 * 1024;
+
   /// Columns from which a product packs op(A) block by block: below it, the copy would cost as much as the few
   /// tiles that read it, and op(A) = A is read in place.
   static constexpr Index pack_min_columns = 16;
@@ -154,23 +160,36 @@ struct GemmKernels {
           ap = block.data();
         }
         const S* ai = a + q0 * lda + i0;  // read in place (only when ap is null: ta is false)
-        for (Index j = 0; j < n;) {
-          const Index left = n - j;
-          const S* bj = TB ? bq + j : bq + j * ldb;
-          S* cij = c + j * ldc + i0;
-          if (left >= columns) {
-            strip<S, columns, TB>(mc, kc, alpha, add, ap, ai, lda, bj, ldb, cij, ldc);
-            j += columns;
-          } else if (left >= 4) {
-            strip<S, 4, TB>(mc, kc, alpha, add, ap, ai, lda, bj, ldb, cij, ldc);
-            j += 4;
-          } else if (left >= 2) {
-            strip<S, 2, TB>(mc, kc, alpha, add, ap, ai, lda, bj, ldb, cij, ldc);
-            j += 2;
-          } else {
-            strip<S, 1, TB>(mc, kc, alpha, add, ap, ai, lda, bj, ldb, cij, ldc);
-            j += 1;
+        // the strips of op(B) over rows [r, r + rows) of the block (ap, ai at its row r)
+        auto strips = [&](Index r, Index rows, const S* apr, const S* air) {
+          for (Index j = 0; j < n;) {
+            const Index left = n - j;
+            const S* bj = TB ? bq + j : bq + j * ldb;
+            S* cij = c + j * ldc + i0 + r;
+            if (left >= columns) {
+              strip<S, columns, TB>(rows, kc, alpha, add, apr, air, lda, bj, ldb, cij, ldc);
+              j += columns;
+            } else if (left >= 4) {
+              strip<S, 4, TB>(rows, kc, alpha, add, apr, air, lda, bj, ldb, cij, ldc);
+              j += 4;
+            } else if (left >= 2) {
+              strip<S, 2, TB>(rows, kc, alpha, add, apr, air, lda, bj, ldb, cij, ldc);
+              j += 2;
+            } else {
+              strip<S, 1, TB>(rows, kc, alpha, add, apr, air, lda, bj, ldb, cij, ldc);
+              j += 1;
+            }
           }
+        };
+        if (ap != nullptr && row_vectors<S> * Vec<S>::size * kc * static_cast<Index>(sizeof(S)) <= l1_tile_bytes) {
+          // a packed tile that fits L1 is read from there by all the strips: tile by tile, each over every strip
+          // (the same sums as strip by strip: only the order in which C's entries are computed changes)
+          for (Index i = 0, h = 0; i < mc; i += h) {
+            h = tile_rows<S>(mc, i);
+            strips(i, h, ap + i * kc, nullptr);
+          }
+        } else {  // else strip by strip, each over every tile (a strip's op(B) stays in L1)
+          strips(0, mc, ap, ai);
         }
       }
     }
