@@ -1,0 +1,29 @@
+# cosil plot: redraw with  gnuplot results-precision-car-flag.png.gp
+set terminal pngcairo size 1120,358 font "DejaVu Sans,10" noenhanced
+set output "results-precision-car-flag.png"
+set grid
+set key noenhanced font ",8"
+set multiplot layout 1,2 title "fp32 vs bf16 products: COSIL on Car-Flag at 2 % (4 seeds each)"
+set title "car-flag"
+set xlabel "environment steps"
+set ylabel "success rate"
+set key below left horizontal maxcols 2
+set yrange [-0.02:1.02]
+plot "results-precision-car-flag.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
+     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil precision=bf16 (4 seeds)", \
+     "results-precision-car-flag.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil precision=fp32 (4 seeds)", \
+     0.42 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
+     0.115 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
+set title "car-flag"
+set xlabel "environment steps"
+set ylabel "return"
+set key below left horizontal maxcols 2
+set autoscale y
+plot "results-precision-car-flag.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
+     '' index 2 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil precision=bf16 (4 seeds)", \
+     "results-precision-car-flag.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 3 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil precision=fp32 (4 seeds)", \
+     0.056 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
+     -1.532 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
+unset multiplot

@@ -1,0 +1,18 @@
+# cosil plot: redraw with  gnuplot results-precision-lunarlander-p.png.gp
+set terminal pngcairo size 560,358 font "DejaVu Sans,10" noenhanced
+set output "results-precision-lunarlander-p.png"
+set grid
+set key noenhanced font ",8"
+set multiplot layout 1,1 title "fp32 vs bf16 products: COSIL on LunarLander-P at 10 % (4 seeds each)"
+set title "lunarlander-p"
+set xlabel "environment steps"
+set ylabel "return"
+set key below left horizontal maxcols 2
+set autoscale y
+plot "results-precision-lunarlander-p.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
+     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil precision=bf16 (4 seeds)", \
+     "results-precision-lunarlander-p.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil precision=fp32 (4 seeds)", \
+     156.955956 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
+     -203.444431 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
+unset multiplot
