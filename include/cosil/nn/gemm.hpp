@@ -319,8 +319,8 @@ class PackedLhs {
   }
 
   std::vector<S, Eigen::aligned_allocator<S>> block_;  // Eigen's panel format (multiply_packed; multiply on Eigen's kernel)
-  std::vector<S, Eigen::aligned_allocator<S>> own_block_;  // cosil's kernel's packing of op(A), then its last rows column-major
-  std::vector<std::uint32_t> bf16_block_;  // the bf16 kernel's packing of op(A) (bf16_: packed while set_bf16_products)
+  std::vector<S, CacheAligned<S>> own_block_;  // cosil's kernel's packing of op(A), then its last rows column-major
+  std::vector<std::uint32_t, CacheAligned<std::uint32_t>> bf16_block_;  // the bf16 kernel's packing of op(A) (bf16_: packed while set_bf16_products)
   bool own_ = false;           // multiply on cosil's kernel (own_products when packed), else Eigen's on block_
   bool eigen_packed_ = false;  // block_ holds the last packed op(A)
   bool bf16_ = false;          // multiply on the bf16 kernel (bf16_products when packed)

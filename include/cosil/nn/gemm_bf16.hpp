@@ -246,7 +246,7 @@ inline void multiply(bool accumulate, bool ta, bool tb, Index m, Index n, Index 
                      const std::uint32_t* prepacked, const float* b, Index ldb, float* c, Index ldc) {
   // grow-only: one row block × depth block of op(A), and every strip of op(B) of one depth block (strip s at
   // s·strip_words), packed once per depth block and read by every tile
-  static thread_local std::vector<std::uint32_t> block, strips;
+  static thread_local std::vector<std::uint32_t, CacheAligned<std::uint32_t>> block, strips;
   constexpr Index strip_words = strip_pairs * columns;
   const auto strip_count = static_cast<std::size_t>(n / columns + 3);
   if (strips.size() < strip_count * strip_words) strips.resize(strip_count * strip_words);

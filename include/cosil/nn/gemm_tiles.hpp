@@ -138,7 +138,7 @@ struct GemmKernels {
   template <class S, bool TB>
   static void multiply(bool accumulate, Index m, Index n, Index k, S alpha, const S* a, Index lda, bool ta, const S* prepacked,
                        const S* b, Index ldb, S* c, Index ldc) {
-    static thread_local std::vector<S, Eigen::aligned_allocator<S>> block;  // one row block × depth block, grow-only
+    static thread_local std::vector<S, CacheAligned<S>> block;  // one row block × depth block, grow-only
     if (k == 0) {  // no depth block: C = beta·C
       if (!accumulate)
         for (Index j = 0; j < n; ++j) std::fill_n(c + j * ldc, m, S(0));

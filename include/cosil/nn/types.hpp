@@ -12,6 +12,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
+#include <new>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -120,4 +122,20 @@ void add_row_sums(const ConstRef<S>& G, MutRef<S> sum) {
   for (; j < n; ++j) total += G.col(j);
 }
 
+
+/// Allocates on 64-byte boundaries (a cache line, an AVX-512 vector): the kernels' packed operands, whose vector
+/// loads would otherwise straddle two lines wherever malloc returns 16-byte alignment (Eigen's aligned_allocator
+/// aligns to the build's vectors only: 16 bytes in a plain x86-64 build).
+template <class T>
+struct CacheAligned {
+  using value_type = T;
+  static constexpr std::align_val_t alignment{64};
+  CacheAligned() = default;
+  template <class U>
+  CacheAligned(const CacheAligned<U>&) noexcept {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), alignment)); }
+  void deallocate(T* p, std::size_t) noexcept { ::operator delete(p, alignment); }
+  template <class U>
+  bool operator==(const CacheAligned<U>&) const noexcept { return true; }
+};
 }  // namespace cosil::nn
