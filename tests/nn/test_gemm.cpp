@@ -8,6 +8,7 @@
 
 #include "cosil/nn/gemm.hpp"
 #include "cosil/nn/parallel.hpp"
+#include "support/random_matrix.hpp"
 
 using namespace cosil::nn;
 
@@ -15,11 +16,7 @@ namespace {
 
 template <class S>
 Matrix<S> random(Index rows, Index cols, std::mt19937& gen) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Matrix<S> m(rows, cols);
-  for (Index j = 0; j < cols; ++j)
-    for (Index i = 0; i < rows; ++i) m(i, j) = static_cast<S>(u(gen));
-  return m;
+  return cosil::test::uniform_matrix<S>(rows, cols, gen);
 }
 
 /// C0 + alpha·op(A)·op(B) summed in double, and the sum of the products' magnitudes (the bound of a float

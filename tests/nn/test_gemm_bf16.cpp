@@ -13,6 +13,7 @@
 
 #include "cosil/nn/gemm.hpp"
 #include "cosil/nn/parallel.hpp"
+#include "support/random_matrix.hpp"
 
 using namespace cosil::nn;
 
@@ -24,13 +25,7 @@ float from_bits(std::uint32_t u) {
   return x;
 }
 
-Matrix<float> random(Index rows, Index cols, std::mt19937& gen) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Matrix<float> m(rows, cols);
-  for (Index j = 0; j < cols; ++j)
-    for (Index i = 0; i < rows; ++i) m(i, j) = static_cast<float>(u(gen));
-  return m;
-}
+Matrix<float> random(Index rows, Index cols, std::mt19937& gen) { return cosil::test::uniform_matrix<float>(rows, cols, gen); }
 
 /// op(X) in double with every entry rounded to bf16 first (round_to_bf16, checked below against hand-computed cases).
 Eigen::MatrixXd rounded(const Matrix<float>& X, bool trans) {
