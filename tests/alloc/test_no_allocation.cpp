@@ -155,7 +155,9 @@ DeployedPolicy deployed(const PolicyAgent& agent) {
 }
 }  // namespace
 
-TEST_CASE("Policy::step allocates nothing after the first call", "[alloc][policy]") {
+namespace {
+/// Allocations of 50 Policy::step calls after the first (which sizes the workspaces).
+long allocations_per_50_steps() {
   using Obs = PolicyObs;
   auto policy = deployed(PolicyAgent::for_observations<Obs>(cosil::LearnerConfig{}, 3));
   Obs::Observation o{0.1f, -0.2f, 0.3f};
@@ -168,8 +170,23 @@ TEST_CASE("Policy::step allocates nothing after the first call", "[alloc][policy
     sum += policy.step(o)[0];
   }
   policy.reset();
-  CHECK(allocations.load() - before == 0);
   CHECK(std::isfinite(sum));
+  return allocations.load() - before;
+}
+}  // namespace
+
+TEST_CASE("Policy::step allocates nothing after the first call", "[alloc][policy]") {
+  CHECK(allocations_per_50_steps() == 0);
+}
+
+TEST_CASE("Policy::step on bf16 products allocates nothing after the first call", "[alloc][policy][bf16]") {
+  if (!cosil::nn::bf16::available()) {
+    WARN("not run: this CPU has no AVX512-BF16");
+    return;
+  }
+  cosil::nn::set_bf16_products(true);
+  CHECK(allocations_per_50_steps() == 0);
+  cosil::nn::set_bf16_products(false);
 }
 
 TEST_CASE("Policy::act_batch and a learner's act_batch allocate nothing after the first call", "[alloc][policy]") {
