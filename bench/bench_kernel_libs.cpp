@@ -13,7 +13,6 @@
 #include <libxsmm.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -22,25 +21,23 @@
 #include <string>
 #include <vector>
 
+#include "bench_common.hpp"
 #include "cosil/nn/gemm.hpp"
 
 namespace {
 
 using cosil::nn::Index;
 
-double now_seconds() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
-
 /// Median seconds of `iters` calls after 3 warm-up calls.
 double median_seconds(const std::function<void()>& f, int iters) {
   for (int i = 0; i < 3; ++i) f();
   std::vector<double> t;
   for (int i = 0; i < iters; ++i) {
-    const double t0 = now_seconds();
+    const double t0 = cosil::bench::now_seconds();
     f();
-    t.push_back(now_seconds() - t0);
+    t.push_back(cosil::bench::now_seconds() - t0);
   }
-  std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
+  return cosil::bench::median(t);
 }
 
 struct Shape {

@@ -48,11 +48,15 @@ void visit_fields(C& o, V&& v) {
   v("precision", o.precision, "fp32 | bf16: the float products' operands rounded to bfloat16, sums in fp32 (AVX512-BF16 CPUs only)");
 }
 
+/// A value of `precision` other than fp32 or bf16 is refused, naming it (after `where`, e.g. a run.cfg's path).
+inline void require_precision(const std::string& precision, const std::string& where = "") {
+  if (precision != "fp32" && precision != "bf16") throw Error(where + "precision = '" + precision + "': must be fp32 or bf16");
+}
+
 /// Sets the engine's product precision for the run (before any weight is packed); a value other than fp32 or bf16,
 /// or bf16 on a CPU without AVX512-BF16, is refused naming it.
 inline void use_precision(const std::string& precision) {
-  if (precision != "fp32" && precision != "bf16")
-    throw Error("precision = '" + precision + "': must be fp32 or bf16");
+  require_precision(precision);
   if (precision == "bf16" && !nn::bf16::available())
     throw Error("precision = 'bf16': this CPU has no AVX512-BF16 (or this build is not GCC on x86-64); use fp32");
   nn::set_bf16_products(precision == "bf16");
@@ -107,7 +111,7 @@ inline RunOptions read_run_config(const std::filesystem::path& dir) {
   o.train.out = dir;
   o.learner.validate();
   o.train.validate();
-  if (o.precision != "fp32" && o.precision != "bf16") throw Error(file.string() + ": precision = '" + o.precision + "': must be fp32 or bf16");
+  require_precision(o.precision, file.string() + ": ");
   return o;
 }
 

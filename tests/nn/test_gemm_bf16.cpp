@@ -46,6 +46,13 @@ double error_vs_rounded(const Matrix<float>& got, const Matrix<float>& A, bool t
 
 double accumulation_bound(Index k) { return static_cast<double>(k + 2) * std::numeric_limits<float>::epsilon() / 2; }
 
+/// Whether the bf16 kernel can run on this CPU; where not, says so in the test log (the case does not pass silently).
+bool kernel_runs_here() {
+  if (bf16::available()) return true;
+  WARN("not run: this CPU has no AVX512-BF16, so the bf16 kernel cannot run here");
+  return false;
+}
+
 /// Turns the bf16 products on for a scope.
 struct Bf16Scope {
   Bf16Scope() { set_bf16_products(true); }
@@ -90,10 +97,7 @@ TEST_CASE("set_bf16_products: on where the CPU has AVX512-BF16, refused with the
 }
 
 TEST_CASE("gemm with bf16 products: every transposition, partial vectors, odd and several depth blocks, beta 0 and 1", "[nn][bf16]") {
-  if (!bf16::available()) {
-    WARN("not run: this CPU has no AVX512-BF16, so the bf16 kernel cannot run here");
-    return;
-  }
+  if (!kernel_runs_here()) return;
   const Bf16Scope on;
   std::mt19937 gen(2);
   int cases = 0;
@@ -119,10 +123,7 @@ TEST_CASE("gemm with bf16 products: every transposition, partial vectors, odd an
 }
 
 TEST_CASE("gemm with bf16 products is not the float product: within the operands' rounding of it, and not closer", "[nn][bf16]") {
-  if (!bf16::available()) {
-    WARN("not run: this CPU has no AVX512-BF16");
-    return;
-  }
+  if (!kernel_runs_here()) return;
   std::mt19937 gen(3);
   const Index m = 64, n = 48, k = 256;
   const Matrix<float> A = random(m, k, gen), B = random(k, n, gen);
@@ -142,10 +143,7 @@ TEST_CASE("gemm with bf16 products is not the float product: within the operands
 }
 
 TEST_CASE("gemm with bf16 products on two threads (columns or rows of C split) gives the one-thread result", "[nn][bf16]") {
-  if (!bf16::available()) {
-    WARN("not run: this CPU has no AVX512-BF16");
-    return;
-  }
+  if (!kernel_runs_here()) return;
   const Bf16Scope on;
   std::mt19937 gen(4);
   set_num_threads(2);
@@ -161,10 +159,7 @@ TEST_CASE("gemm with bf16 products on two threads (columns or rows of C split) g
 }
 
 TEST_CASE("PackedLhs with bf16 products: gemm's sums bit for bit; a weight packed in fp32 stays fp32", "[nn][bf16]") {
-  if (!bf16::available()) {
-    WARN("not run: this CPU has no AVX512-BF16");
-    return;
-  }
+  if (!kernel_runs_here()) return;
   std::mt19937 gen(5);
   for (bool trans : {false, true})
     for (const auto& [m, k] : {std::pair{Index{512}, Index{128}}, std::pair{Index{35}, Index{21}}, std::pair{Index{300}, Index{600}}})

@@ -210,25 +210,22 @@ class PackedLhs {
   /// Packs op(A) = A (trans = false) or Aᵀ (m × k) for `multiply`.
   void pack(const ConstRef<S>& A, bool trans) {
     set_shape(A, trans);
-    bf16_ = false;
     if constexpr (std::is_same_v<S, float>) {
       if (bf16_products()) {  // packed for the bf16 kernel, every row (set_bf16_products)
-        bf16_ = true;
-        own_ = eigen_packed_ = false;
+        packing_ = Packing::bf16;
         const auto words = static_cast<std::size_t>(bf16::packed_words(m_, k_));
         if (bf16_block_.size() < words) bf16_block_.resize(words);
         bf16::pack(A.data(), A.outerStride(), trans, m_, k_, bf16_block_.data());
         return;
       }
     }
-    own_ = own_products<S>();
-    if (!own_) {
+    if (!own_products<S>()) {
       pack_eigen(A, trans);
       return;
     }
     // op(A)'s whole vectors of rows packed for cosil's kernel, the last m mod 8 (or 16) rows kept column-major for
     // Eigen's kernel, as gemm() splits a product.
-    eigen_packed_ = false;
+    packing_ = Packing::own;
     isa_ = simd::selected_isa<S>();
     whole_ = m_ - m_ % gemm_kernels::vector_size<S>(isa_);
     if (own_block_.size() < static_cast<std::size_t>(m_ * k_)) own_block_.resize(static_cast<std::size_t>(m_ * k_));
@@ -240,7 +237,6 @@ class PackedLhs {
   /// Packs op(A) in Eigen's panel format for `multiply_packed`.
   void pack_for_packed_rhs(const ConstRef<S>& A, bool trans) {
     set_shape(A, trans);
-    own_ = bf16_ = false;
     pack_eigen(A, trans);
   }
   Index rows() const { return m_; }
@@ -249,7 +245,7 @@ class PackedLhs {
   /// C (m × n) += alpha·op(A)·B for a right operand already packed in Eigen's panel format (rhs_panel_width below
   /// describes it), after pack_for_packed_rhs; runs on the calling thread.
   void multiply_packed(S alpha, const S* packed_rhs, Index n, S* c, Index ldc) const {
-    if (!eigen_packed_) throw Error("PackedLhs::multiply_packed: op(A) was packed by pack(), not pack_for_packed_rhs()");
+    if (packing_ != Packing::eigen) throw Error("PackedLhs::multiply_packed: op(A) was packed by pack(), not pack_for_packed_rhs()");
     if (n == 0 || m_ == 0 || k_ == 0) return;
     COSIL_COUNT_MADDS(m_, n, k_);
     using Traits = Eigen::internal::gebp_traits<S, S>;
@@ -270,13 +266,13 @@ class PackedLhs {
     }
     COSIL_COUNT_MADDS(m_, n, k_);
     if constexpr (std::is_same_v<S, float>) {
-      if (bf16_) {
+      if (packing_ == Packing::bf16) {
         bf16::multiply(beta == S(1), false, false, m_, n, k_, alpha, nullptr, 0, bf16_block_.data(), B.data(), B.outerStride(),
                        C.data(), C.outerStride());
         return;
       }
     }
-    if (own_) {  // C is written, not read, where beta is 0 (as in gemm())
+    if (packing_ == Packing::own) {  // C is written, not read, where beta is 0 (as in gemm())
       if (whole_ > 0)
         gemm_kernels::multiply<S>(isa_, beta == S(1), false, false, whole_, n, k_, alpha, nullptr, 0, own_block_.data(), B.data(),
                                   B.outerStride(), C.data(), C.outerStride());
@@ -308,7 +304,7 @@ class PackedLhs {
     if (block_.size() < static_cast<std::size_t>(m_ * k_ + 64)) block_.resize(static_cast<std::size_t>(m_ * k_ + 64));
     if (trans) pack_impl<Eigen::RowMajor>(A);
     else pack_impl<Eigen::ColMajor>(A);
-    eigen_packed_ = true;
+    packing_ = Packing::eigen;
   }
   template <int Order>
   void pack_impl(const ConstRef<S>& A) {
@@ -320,10 +316,12 @@ class PackedLhs {
 
   std::vector<S, Eigen::aligned_allocator<S>> block_;  // Eigen's panel format (multiply_packed; multiply on Eigen's kernel)
   std::vector<S, CacheAligned<S>> own_block_;  // cosil's kernel's packing of op(A), then its last rows column-major
-  std::vector<std::uint32_t, CacheAligned<std::uint32_t>> bf16_block_;  // the bf16 kernel's packing of op(A) (bf16_: packed while set_bf16_products)
-  bool own_ = false;           // multiply on cosil's kernel (own_products when packed), else Eigen's on block_
-  bool eigen_packed_ = false;  // block_ holds the last packed op(A)
-  bool bf16_ = false;          // multiply on the bf16 kernel (bf16_products when packed)
+  std::vector<std::uint32_t, CacheAligned<std::uint32_t>> bf16_block_;  // the bf16 kernel's packing of op(A)
+  /// Which format the last pack wrote, and so which kernel `multiply` runs: Eigen's panels in block_ (pack() on
+  /// Eigen's products, or pack_for_packed_rhs), cosil's in own_block_ (own_products), bf16 pairs in bf16_block_
+  /// (bf16_products).
+  enum class Packing { none, eigen, own, bf16 };
+  Packing packing_ = Packing::none;
   simd::Isa isa_ = simd::Isa::portable;
   Index m_ = 0, k_ = 0, whole_ = 0;
 };

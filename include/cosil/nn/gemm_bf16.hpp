@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 #include <vector>
 
 #include "cosil/core/error.hpp"
@@ -93,10 +94,12 @@ namespace kernel {
 inline constexpr int columns = 6;
 inline constexpr int row_vectors = 4;
 
-/// Rows of the tile that starts i rows into a block of mp rows (mp a whole number of vectors).
+/// Rows of the tile that starts i rows into a block of mp rows (mp a whole number of vectors): row_vectors vectors
+/// while they fit, then 2, then 1.
 inline Index tile_rows(Index mp, Index i) {
+  constexpr Index full = 16 * row_vectors;
   const Index left = mp - i;
-  return left >= 64 ? 64 : left >= 32 ? 32 : 16;
+  return left >= full ? full : left >= 32 ? 32 : 16;
 }
 
 /// The mask of the first `count` of 16 lanes (count in [0, 16]).
@@ -153,7 +156,7 @@ inline void pack_block(const float* a, Index lda, bool ta, Index i0, Index q0, I
   }
 }
 
-/// Pairs per strip column in the strip buffer: a depth block's pairs, rounded up to whole vectors of 16.
+/// Pairs per strip column in the strip buffer: a depth block's pairs (a whole number of vectors of 16 words).
 inline constexpr Index strip_pairs = depth_block / 2;
 
 /// NP columns of op(B) from its column j over depth [q0, q0 + kc), packed as one word per pair and column, in the
@@ -214,7 +217,7 @@ void tile(const std::uint32_t* ap, const std::uint32_t* bp, StripStrides s, Inde
     }
 }
 
-/// One tile of h = 16, 32 or 64 rows (`rows` of them real) of a packed block against one packed strip.
+/// One tile of h = 16, 32 or 64 rows (`rows` of them real) of a packed block against one packed strip of NP columns.
 template <int NP>
 void tile_of_height(Index h, const std::uint32_t* at, const std::uint32_t* bp, StripStrides s, Index tp, float alpha, bool add,
                     Index rows, float* c, Index ldc) {
@@ -223,13 +226,20 @@ void tile_of_height(Index h, const std::uint32_t* at, const std::uint32_t* bp, S
   else tile<1, NP>(at, bp, s, tp, alpha, add, rows, c, ldc);
 }
 
-/// The strips' widths: 6 columns while they fit, then 4, 2, 1 (calls f(j, width) in order).
+/// A strip's width as a type (for_each_strip's third argument).
+template <int W>
+using Width = std::integral_constant<int, W>;
+
+/// The strips over n columns in order — 6 columns while they fit, then 4, 2, 1 — as f(s, j, W): strip s starts at
+/// column j and is W::value wide (a compile-time width, for the templates above).
 template <class F>
 void for_each_strip(Index n, F&& f) {
-  for (Index j = 0; j < n;) {
-    const Index left = n - j, w = left >= columns ? columns : left >= 4 ? 4 : left >= 2 ? 2 : 1;
-    f(j, w);
-    j += w;
+  for (Index j = 0, s = 0; j < n; ++s) {
+    const Index left = n - j;
+    if (left >= columns) f(s, j, Width<columns>{}), j += columns;
+    else if (left >= 4) f(s, j, Width<4>{}), j += 4;
+    else if (left >= 2) f(s, j, Width<2>{}), j += 2;
+    else f(s, j, Width<1>{}), j += 1;
   }
 }
 
@@ -256,14 +266,8 @@ inline void multiply(bool accumulate, bool ta, bool tb, Index m, Index n, Index 
   for (Index q0 = 0; q0 < k; q0 += depth_block) {
     const Index kc = std::min(depth_block, k - q0), tp = (kc + 1) / 2;
     const bool add = accumulate || q0 > 0;
-    Index count = 0;
-    for_each_strip(n, [&](Index j, Index w) {
-      const float* bj = tb ? b + j : b + j * ldb;
-      std::uint32_t* out = strips.data() + count++ * strip_words;
-      if (w == 6) pack_strip<6>(bj, ldb, tb, q0, kc, out);
-      else if (w == 4) pack_strip<4>(bj, ldb, tb, q0, kc, out);
-      else if (w == 2) pack_strip<2>(bj, ldb, tb, q0, kc, out);
-      else pack_strip<1>(bj, ldb, tb, q0, kc, out);
+    for_each_strip(n, [&]<class W>(Index s, Index j, W) {
+      pack_strip<W::value>(tb ? b + j : b + j * ldb, ldb, tb, q0, kc, strips.data() + s * strip_words);
     });
     for (Index i0 = 0; i0 < m; i0 += row_block) {
       const Index mc = std::min(row_block, m - i0), mp = padded_rows(mc);
@@ -278,15 +282,9 @@ inline void multiply(bool accumulate, bool ta, bool tb, Index m, Index n, Index 
       for (Index i = 0, h = 0; i < mp; i += h) {
         h = tile_rows(mp, i);
         const std::uint32_t* at = ablock + i * tp;
-        Index s = 0;
-        for_each_strip(n, [&](Index j, Index w) {
-          const std::uint32_t* bp = strips.data() + s++ * strip_words;
-          const StripStrides strides = strip_strides(tb, w);
-          float* cij = c + j * ldc + i0 + i;
-          if (w == 6) tile_of_height<6>(h, at, bp, strides, tp, alpha, add, mc - i, cij, ldc);
-          else if (w == 4) tile_of_height<4>(h, at, bp, strides, tp, alpha, add, mc - i, cij, ldc);
-          else if (w == 2) tile_of_height<2>(h, at, bp, strides, tp, alpha, add, mc - i, cij, ldc);
-          else tile_of_height<1>(h, at, bp, strides, tp, alpha, add, mc - i, cij, ldc);
+        for_each_strip(n, [&]<class W>(Index s, Index j, W) {
+          tile_of_height<W::value>(h, at, strips.data() + s * strip_words, strip_strides(tb, W::value), tp, alpha, add, mc - i,
+                                   c + j * ldc + i0 + i, ldc);
         });
       }
     }

@@ -121,8 +121,8 @@ struct GemmKernels {
 
   /// The largest packed tile of op(A) (tile rows × depth block) read tile by tile over all the strips (L1 is 32 KB
   /// or more on the CPUs of these sets; 48 KB on Zen 5): the input projections' 64 × 128 floats. Deeper tiles are
-  /// read strip by strip (measured on Zen 5: 1.1× for the input projection, 0.97× for the weight gradient's
-  /// 64 × 256 tiles read tile by tile).
+  /// read strip by strip (measured on Zen 5: 1.04× for the input projection, about 0.98× for the weight
+  /// gradient's 64 × 256 tiles read tile by tile).
   static constexpr Index l1_tile_bytes = 32 * 1024;
 
   /// Columns from which a product packs op(A) block by block: below it, the copy would cost as much as the few

@@ -122,7 +122,6 @@ void add_row_sums(const ConstRef<S>& G, MutRef<S> sum) {
   for (; j < n; ++j) total += G.col(j);
 }
 
-
 /// Allocates on 64-byte boundaries (a cache line, an AVX-512 vector): the kernels' packed operands, whose vector
 /// loads would otherwise straddle two lines wherever malloc returns 16-byte alignment (Eigen's aligned_allocator
 /// aligns to the build's vectors only: 16 bytes in a plain x86-64 build).
@@ -138,4 +137,5 @@ struct CacheAligned {
   template <class U>
   bool operator==(const CacheAligned<U>&) const noexcept { return true; }
 };
+
 }  // namespace cosil::nn
