@@ -2,7 +2,7 @@
 //   cosil-bench sequence [--memory lstm|gru] [--lengths full|mix] [--threads N] ...
 //   cosil-bench gemm [--kernel eigen|cosil|both] [--shape car-flag|MxNxK[ta][tb]]
 //   cosil-bench env --domain NAME [--steps N]
-//   cosil-bench rollout --domain car-flag|minigrid-memory --envs N [--episodes B] [--rollouts R]
+//   cosil-bench rollout --domain car-flag|minigrid-memory [--method ppo|cosil] --envs N [--episodes B] [--rollouts R]
 //   cosil-bench train --domain NAME --method M --env-steps N [--updates-per-step R] [--threads T]
 // See docs/performance.md for the figures and the commands that produced them.
 #include <cstdio>
@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
       "  peak       the machine's measured float FMA throughput\n"
       "  gemm       the update's matrix products on Eigen's kernel and on cosil's, side by side\n"
       "  env        environment steps per second with the state expert acting\n"
-      "  rollout    on-policy collection steps per second with N environments stepped together (PPO)\n"
+      "  rollout    collection steps per second with N environments stepped together (PPO or COSIL)\n"
       "  train      a short run of `cosil train`: env steps/s, updates/s and where the time went\n";
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
     std::printf("%s", usage);

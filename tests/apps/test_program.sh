@@ -36,7 +36,12 @@ expect_refusal "--bc-weight = 1.5" "$cosil" train "${tiny[@]}" --method bc+sac -
 expect_refusal "--bc-fraction = -0.1" "$cosil" train "${tiny[@]}" --method bc2sac --bc-fraction -0.1 --out "$dir/x"
 expect_refusal "--advisor-alpha = -1" "$cosil" train "${tiny[@]}" --method adv-off --advisor-alpha -1 --out "$dir/x"
 expect_refusal "--divergence-form = reference" "$cosil" train "${tiny[@]}" --method sac --divergence-form reference --out "$dir/x"
-expect_refusal "--envs = 2: several environments are for the on-policy methods" "$cosil" train "${tiny[@]}" --method sac --envs 2 --out "$dir/x"
+expect_refusal "--envs = 0: must be in [1, 4096]" "$cosil" train "${tiny[@]}" --method sac --envs 0 --out "$dir/x"
+"$cosil" train "${tiny[@]}" --method sac --envs 2 --out "$dir/sac-envs" >/dev/null
+grep -q "^envs=2$" "$dir/sac-envs/run.cfg" || fail "run.cfg of sac does not record envs"
+[ -f "$dir/sac-envs/policy.cosil" ] || fail "sac with --envs 2 wrote no policy"
+echo "ok: sac (off-policy) trains with --envs 2 (recorded in run.cfg)"
+passed=$((passed + 1))
 "$cosil" train "${tiny[@]}" --method ppo --envs 3 --out "$dir/ppo-envs" >/dev/null
 grep -q "^envs=3$" "$dir/ppo-envs/run.cfg" || fail "run.cfg of ppo does not record envs"
 grep -q "^batch_episodes=4$" "$dir/ppo-envs/run.cfg" || fail "--batch is not the rollout of ppo"

@@ -1,8 +1,12 @@
-// Micro-tasks for the methods besides COSIL and SAC: TD3, DAgger and the Markovian memory. Fixed seeds, bounded
-// retries, the direction of learning; each runs in seconds.
+// Micro-tasks for the methods besides COSIL and SAC: TD3, DAgger and the Markovian memory; and the off-policy
+// methods' collection from several environments. Fixed seeds, bounded retries, the direction of learning; each runs
+// in seconds.
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+
 #include "core/toy_envs.hpp"
+#include "cosil/core/io.hpp"
 #include "learner/micro.hpp"
 #include "cosil/learner/dagger.hpp"
 #include "cosil/learner/learner.hpp"
@@ -118,4 +122,109 @@ TEST_CASE("Markovian SAC solves the fully observable cue task and fails the hidd
   const double hidden = trainer.run().final_eval.success_rate;
   INFO("Markovian SAC on the hidden cue: " << hidden);
   CHECK(hidden < 0.7);  // at t = 1 it sees no cue: a guess (the recurrent SAC-D test above solves it)
+}
+
+TEST_CASE("off-policy methods collect from several environments: the same learning, deterministic, the budget kept",
+          "[learner][micro][envs]") {
+  // envs = N: an iteration plays one episode per environment (one batched forward per step), then ρ × its steps
+  // updates. Learning as with one environment: COSIL on the cue task (sampled actions), TD3 on the visible goal
+  // (the deterministic action plus each environment's own noise).
+  using Cosil = Learner<CrossEntropy, Discrete<2>, memory::Lstm<16>>;
+  const auto cosil_run = [](int envs, std::uint64_t seed, const std::filesystem::path& out) {
+    auto cfg = small_config();
+    cfg.target_divergence = 0.1;
+    Cosil agent = Cosil::for_observations<test::CueEnv::ObservationSpace>(cfg, seed);
+    test::CueEnv env, eval_env;
+    TrainConfig t = test::micro_train(300, seed, 50, 100);
+    t.envs = envs;
+    t.out = out;
+    Trainer trainer(agent, env, eval_env, &test::cue_expert, t);
+    return trainer.run();
+  };
+  const double cosil = best_of(3, 0.95, [&](std::uint64_t seed) { return cosil_run(4, seed, "").final_eval.success_rate; });
+  CHECK(cosil >= 0.95);
+
+  using Td3A = Td3<Box<1>, memory::Lstm<16>>;
+  const auto td3_run = [](int envs, std::uint64_t seed) {
+    Td3A agent = Td3A::for_observations<test::VisibleGoalEnv::ObservationSpace>(small_config(), seed);
+    test::VisibleGoalEnv env, eval_env;
+    TrainConfig t = micro_train(150, seed);
+    t.envs = envs;
+    Trainer trainer(agent, env, eval_env, t);
+    const long total = trainer.total_env_steps();
+    const TrainResult r = trainer.run();
+    // the last iteration starts no more episodes than the budget can take: it passes it by less than one episode
+    CHECK(r.env_steps >= total);
+    CHECK(r.env_steps < total + env.episode_limit());
+    return r;
+  };
+  const double td3 = best_of(3, 0.95, [&](std::uint64_t seed) { return td3_run(3, seed).final_eval.success_rate; });
+  CHECK(td3 >= 0.95);
+  (void)td3_run(5, 7);  // the budget check again: other episode lengths, another count
+
+  // deterministic for a fixed count: the same files twice; fewer, larger bursts of updates than one environment,
+  // the same number of updates per collected step
+  const auto dir = std::filesystem::temp_directory_path() / "cosil_test_off_policy_envs";
+  std::filesystem::remove_all(dir);
+  const TrainResult a = cosil_run(4, 1, dir / "a"), b = cosil_run(4, 1, dir / "b"), one = cosil_run(1, 1, "");
+  CHECK(io::read_all(dir / "a" / "policy.cosil") == io::read_all(dir / "b" / "policy.cosil"));
+  CHECK(a.final_eval.mean_return == b.final_eval.mean_return);
+  CHECK(a.env_steps == one.env_steps);  // every CueEnv episode is 2 steps: both end on the budget exactly
+  CHECK(a.updates == one.updates);
+  // 7 environments do not divide the 600 steps after the warm-up (14 per iteration): the last iteration plays only
+  // the 6 episodes the budget still takes, and the run ends on the budget exactly, as with one environment
+  CHECK(cosil_run(7, 1, "").env_steps == one.env_steps);
+  // an evaluation each time the steps pass a multiple of eval_interval episode limits (CueEnv: at 50, 100, … 300
+  // episodes, and the last at the end), and with several environments also one after the warm-up
+  CHECK(one.evaluations.size() == 7);
+  CHECK(a.evaluations.size() == one.evaluations.size() + 1);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("the rollout policies act for several environments as for one: sampled, and TD3's noise per environment",
+          "[learner][envs]") {
+  // batch(…) with environment i's own stream gives the action the one-environment call gives with a copy of that
+  // stream (up to the rounding of a K-wide product), and advances each acting state the same way
+  using Obs = cosil::ObservationSpace<float, 2>;
+  const auto check = [](auto& agent, const auto& policy) {
+    constexpr int K = 4;
+    using State = decltype(agent.initial_state());
+    std::vector<State> alone(K), together(K);
+    std::vector<Rng> alone_rng, together_rng;
+    for (int i = 0; i < K; ++i) {
+      alone[i] = together[i] = agent.initial_state();
+      alone_rng.emplace_back(100 + i);
+      together_rng.emplace_back(100 + i);
+    }
+    std::vector<State*> states;
+    std::vector<Rng*> rngs;
+    for (int i = 0; i < K; ++i) {
+      states.push_back(&together[i]);
+      rngs.push_back(&together_rng[i]);
+    }
+    Rng draw(3);
+    std::vector<Obs::Observation> obs(K);
+    std::vector<const Obs::Observation*> pointers;
+    for (auto& o : obs) pointers.push_back(&o);
+    std::vector<Box<1>::Action> actions;
+    int differ = 0;
+    for (int t = 0; t < 12; ++t) {
+      const Obs::Observation same = {static_cast<float>(draw.uniform(-1, 1)), static_cast<float>(draw.uniform(-1, 1))};
+      for (auto& o : obs) o = same;  // one observation for all: their actions differ by their streams alone
+      policy.batch(agent, states, pointers, rngs, actions);
+      REQUIRE(actions.size() == static_cast<std::size_t>(K));
+      for (int i = 0; i < K; ++i) {
+        const auto a = policy(agent, alone[i], obs[i], alone_rng[i]);
+        CHECK(actions[i][0] == Approx(a[0]).margin(1e-5));
+        CHECK((together[i].memory.h - alone[i].memory.h).cwiseAbs().maxCoeff() <= 1e-5f);
+        CHECK((together[i].previous_action - alone[i].previous_action).cwiseAbs().maxCoeff() <= 1e-5f);
+        if (i > 0 && std::abs(actions[i][0] - actions[0][0]) > 1e-3) ++differ;
+      }
+    }
+    CHECK(differ > 0);  // each environment's own stream
+  };
+  auto sac = Learner<SquaredDistance, Box<1>, memory::Lstm<16>>::for_observations<Obs>(small_config(), 4);
+  check(sac, rollout::StochasticPolicy{});
+  auto td3 = Td3<Box<1>, memory::Lstm<16>>::for_observations<Obs>(small_config(), 5);
+  check(td3, rollout::GaussianNoise{0.3});
 }

@@ -234,7 +234,7 @@ TEST_CASE("ADV-On learns from the state expert faster than PPO from the reward, 
   CHECK(adv_goal > ppo_goal + 0.15);
 }
 
-TEST_CASE("several environments stepped together: the same learning, deterministic for a fixed count, refused off-policy",
+TEST_CASE("several environments stepped together: the same learning, deterministic for a fixed count",
           "[ppo][envs]") {
   using Agent = Ppo<Discrete<2>, memory::Lstm<16>>;
   const auto run = [](int envs, std::uint64_t seed, const std::filesystem::path& out) {
@@ -266,11 +266,4 @@ TEST_CASE("several environments stepped together: the same learning, determinist
   // more environments than the rollout has episodes: the extra ones idle
   CHECK(run(20, 2, "").episodes == 60 * 16);
   std::filesystem::remove_all(dir);
-  // an off-policy method collects one episode per iteration
-  using Sac = Learner<Entropy, Discrete<2>, memory::Lstm<8>>;
-  Sac sac = Sac::for_observations<test::PlainCueEnv::ObservationSpace>(test::small_config(), 0);
-  test::PlainCueEnv env, eval_env;
-  TrainConfig t = test::micro_train(2, 0);
-  t.envs = 2;
-  CHECK_THROWS_WITH(Trainer(sac, env, eval_env, t), Catch::Contains("envs = 2: several environments are for the on-policy methods"));
 }

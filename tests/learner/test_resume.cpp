@@ -189,12 +189,15 @@ TEST_CASE("an interrupted run resumes to the uninterrupted run's results: every 
     check_resume<Ppo<Discrete<3>, L8>, test::LookEnv>("ppo_discrete", cfg);
     check_resume<Ppo<Box<1>, L8>, test::HiddenGoalEnv>("ppo_continuous", cfg);
     check_resume<AdvOn<CrossEntropy, Discrete<3>, L8>, test::LookEnv>("adv_on", cfg, &test::look_expert);
-    // several environments stepped together: an interrupted rollout is collected again whole
+    // several environments stepped together (on- and off-policy): an interrupted rollout is collected again whole
     check_resume_with<Ppo<Box<1>, L8>, test::HiddenGoalEnv>("ppo_envs", cfg, 3);
     check_resume_with<AdvOn<CrossEntropy, Discrete<3>, L8>, test::LookEnv>("adv_on_envs", cfg, 4, &test::look_expert);
+    check_resume_with<Learner<CrossEntropy, Discrete<2>, L8>, test::CueEnv>("cosil_envs", cfg, 3, &test::cue_expert);
+    check_resume_with<Td3<Box<1>, L8>, test::HiddenGoalEnv>("td3_envs", cfg, 2);
     LearnerConfig asymmetric = cfg;
     asymmetric.critic_input = CriticInput::history_and_state;
     check_resume<Learner<SquaredDistance, Box<1>, L8>, test::HiddenGoalEnv>("cosil_asymmetric", asymmetric, &goal_expert);
+    check_resume_with<Learner<SquaredDistance, Box<1>, L8>, test::HiddenGoalEnv>("cosil_asymmetric_envs", asymmetric, 3, &goal_expert);
   }
   nn::set_num_threads(1);
 }

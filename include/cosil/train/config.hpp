@@ -17,7 +17,7 @@ struct TrainConfig {
   long env_steps = 0;             ///< N_total; 0 = L_max·(n_init + n_iter) (§3.6)
   double updates_per_step = 1.0;  ///< ρ
   int batch_episodes = 32;        ///< B
-  int envs = 1;                   ///< on-policy methods: environments stepped together while collecting a rollout
+  int envs = 1;                   ///< environments stepped together while collecting (on-policy: the rollout; off-policy: an iteration plays one episode per environment)
   long replay_capacity = 1'000'000;  ///< in transitions
   int eval_interval = 5;          ///< evaluate every this many iterations (§3.7)
   int eval_episodes = 20;         ///< K deterministic episodes
@@ -53,7 +53,7 @@ void visit_fields(C& c, V&& v) {
   v("env_steps", c.env_steps, "N_total, the environment-step budget (0: limit x (warm-up + iterations))");
   v("updates_per_step", c.updates_per_step, "rho: gradient updates per collected environment step");
   v("batch_episodes", c.batch_episodes, "B: episodes per batch (transitions for the Markovian methods; the rollout of the on-policy methods)");
-  v("envs", c.envs, "on-policy methods: environments stepped together, one batched forward per step");
+  v("envs", c.envs, "environments stepped together, one batched forward per step (off-policy: an iteration plays one episode per environment)");
   v("replay_capacity", c.replay_capacity, "replay capacity in transitions");
   v("eval_interval", c.eval_interval, "evaluate every this many iterations");
   v("eval_episodes", c.eval_episodes, "K deterministic evaluation episodes");

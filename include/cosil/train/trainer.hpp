@@ -327,9 +327,9 @@ class Trainer {
         }
       }
       while (phase_ == Phase::iterating && !halted()) {
-        if (!iteration_open_) {  // one episode of the training policy opens an iteration
+        if (!iteration_open_) {  // one episode of the training policy (or one per environment: envs) opens an iteration
           if (env_steps_ >= total_) break;
-          const int length = collect(false);
+          const long length = config_.envs > 1 ? collect_rollout(off_policy_rollout_episodes()) : collect(false);
           if (length == 0) break;  // dropped (interrupted, or a non-finite observation stopped the run)
           learner_.set_progress(env_steps_, total_);
           pending_updates_ = std::max(1L, static_cast<long>(std::ceil(config_.updates_per_step * length)));
@@ -373,9 +373,6 @@ class Trainer {
                                    : static_cast<long>(limit_) * (config_.warmup_episodes + config_.iterations);
     learner_.reserve(config_.batch_episodes * (limit_ + 1));
     if (config_.envs > 1) {
-      require(on_policy, "envs", config_.envs,
-              detail::concat("several environments are for the on-policy methods (ppo, adv-on); ", AgentT::method,
-                             " collects one episode per iteration"));
       require(detail::add_environments_like(env_, config_.envs - 1, slot_envs_), "envs", config_.envs,
               "needs an environment type that can be copied or default-constructed (one per slot)");
       for (int i = 1; i < config_.envs; ++i) slot_rngs_.emplace_back(config_.seed ^ (0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(i)));
@@ -425,7 +422,7 @@ class Trainer {
       if (!iteration_open_) {
         if (replay_.episodes() == 0 && env_steps_ >= total_) break;
         if (config_.envs > 1) {
-          if (!collect_rollout()) return;  // dropped whole (interrupted), or stopped by a non-finite observation
+          if (collect_rollout(config_.batch_episodes) == 0) return;  // dropped whole (interrupted), or stopped by a non-finite observation
         } else {
           while (static_cast<int>(replay_.episodes()) < config_.batch_episodes)
             if (collect(false) == 0) return;  // dropped (interrupted, or a non-finite observation stopped the run)
@@ -449,19 +446,29 @@ class Trainer {
   Rng& slot_rng(int i) { return i == 0 ? rng_ : slot_rngs_[static_cast<std::size_t>(i - 1)]; }
   E& slot_env(int i) { return i == 0 ? env_ : slot_envs_[static_cast<std::size_t>(i - 1)]; }
 
-  /// One rollout of B whole episodes from `envs` environments stepped together, one batched forward of the training
-  /// policy per step (Agent::act_batch): each slot plays episodes with its own environment and random stream while
-  /// episodes remain to be started; episodes enter the rollout in the order they end (deterministic for a fixed
-  /// `envs`). An interrupted rollout is dropped whole — every stream, the step and episode counts put back — so a
-  /// resumed run collects it again exactly. False when dropped or when a non-finite observation stopped the run.
-  bool collect_rollout() {
+  /// An off-policy iteration with envs = N plays one episode per environment, but no more than the budget can
+  /// still take: min(N, ⌈remaining steps / episode limit⌉), so the budget is passed by less than one episode, as
+  /// with one environment.
+  int off_policy_rollout_episodes() const {
+    const long remaining = total_ - env_steps_;
+    return static_cast<int>(std::clamp((remaining + limit_ - 1) / limit_, 1L, static_cast<long>(config_.envs)));
+  }
+
+  /// `count` whole episodes from `envs` environments stepped together, one batched forward of the training
+  /// policy per step (the rollout policy's batch, Agent::act_batch): each slot plays episodes with its own
+  /// environment and random stream while episodes remain to be started; episodes enter the replay in the order
+  /// they end (deterministic for a fixed `envs`), all of them once the last has ended. An interrupted rollout is
+  /// dropped whole — every stream, the step and episode counts put back — so a resumed run collects it again
+  /// exactly. Returns the steps collected; 0 when dropped or when a non-finite observation stopped the run.
+  long collect_rollout(int count) {
     if constexpr (requires(std::vector<typename AgentT::ActingState*> st, std::vector<const observation_t<E>*> o,
                            std::vector<Rng*> r, std::vector<action_t<E>> a) { learner_.act_batch(st, o, false, r, a); }) {
       const Stopwatch timer{collect_seconds_};
-      const int N = config_.envs, B = config_.batch_episodes;
+      const int N = config_.envs;
       const Rng rng_before = rng_;
       const std::vector<Rng> slots_before = slot_rngs_;
       const long steps_before = env_steps_, episodes_before = episodes_;
+      const auto policy = rollout::training_policy(learner_);
       struct Slot {
         bool active = false;
         int steps = 0;
@@ -470,34 +477,43 @@ class Trainer {
         EpisodeT episode;
       };
       std::vector<Slot> slots(static_cast<std::size_t>(N));
-      int started = 0, finished = 0;
+      std::vector<EpisodeT> ended;  // in the order they end; into the replay when the rollout is complete
+      ended.reserve(static_cast<std::size_t>(count));
+      int started = 0;
+      const auto record_slot_state = [&](Slot& sl, int i) {
+        if constexpr (FeaturedEnv<E>)
+          if (record_states_) sl.episode.record_state(state_features(slot_env(i).state()));
+      };
       const auto begin = [&](int i) {
         Slot& sl = slots[static_cast<std::size_t>(i)];
         sl.obs = timed(time_.environment, [&] { return slot_env(i).reset(slot_rng(i)); });
         if (!environment_sound(sl.obs, 0.0, 0)) return false;
         const auto expert = timed(time_.expert, [&] { return labels_(slot_env(i)); });
-        timed(time_.replay, [&] { sl.episode.begin(sl.obs, expert); });
+        timed(time_.replay, [&] {
+          sl.episode.begin(sl.obs, expert);
+          record_slot_state(sl, i);
+        });
         sl.state = learner_.initial_state();
         sl.steps = 0;
         sl.active = true;
         ++started;
         return true;
       };
-      for (int i = 0; i < std::min(N, B); ++i)
-        if (!begin(i)) return false;
+      for (int i = 0; i < std::min(N, count); ++i)
+        if (!begin(i)) return 0;
       std::vector<typename AgentT::ActingState*> states;
       std::vector<const observation_t<E>*> observations;
       std::vector<Rng*> rngs;
       std::vector<int> active;
       std::vector<action_t<E>> actions;
-      while (finished < B) {
+      long steps = 0;
+      while (static_cast<int>(ended.size()) < count) {
         if (detail::interrupt_flag().load()) {  // give everything back: the rollout is collected again on resume
           rng_ = rng_before;
           slot_rngs_ = slots_before;
           env_steps_ = steps_before;
           episodes_ = episodes_before;
-          replay_.clear();
-          return false;
+          return 0;
         }
         states.clear();
         observations.clear();
@@ -511,35 +527,39 @@ class Trainer {
           observations.push_back(&sl.obs);
           rngs.push_back(&slot_rng(i));
         }
-        timed(time_.acting, [&] { learner_.act_batch(states, observations, /*deterministic=*/false, rngs, actions); });
+        timed(time_.acting, [&] { policy.batch(learner_, states, observations, rngs, actions); });
         for (std::size_t k = 0; k < active.size(); ++k) {
           const int i = active[k];
           Slot& sl = slots[static_cast<std::size_t>(i)];
           const auto st = timed(time_.environment, [&] { return slot_env(i).step(actions[k]); });
           ++sl.steps;
-          if (!environment_sound(st.observation, st.reward, sl.steps)) return false;
+          if (!environment_sound(st.observation, st.reward, sl.steps)) return 0;
           const auto expert = timed(time_.expert, [&] { return labels_(slot_env(i)); });
           {
             const Stopwatch watch{time_.replay};
             sl.episode.record(actions[k], st.reward, st.terminated, st.observation, expert);
             if constexpr (records_behaviour) sl.episode.record_behaviour(sl.state.sample);
+            record_slot_state(sl, i);
           }
           sl.obs = st.observation;
           if (st.done() || sl.steps >= limit_) {
             sl.episode.success = st.success;
-            timed(time_.replay, [&] { replay_.add(sl.episode); });
+            ended.push_back(std::move(sl.episode));
             env_steps_ += sl.steps;
+            steps += sl.steps;
             ++episodes_;
-            ++finished;
             sl.active = false;
-            if (started < B && !begin(i)) return false;
+            if (started < count && !begin(i)) return 0;
           }
         }
       }
-      return true;
+      timed(time_.replay, [&] {
+        for (EpisodeT& e : ended) replay_.add(std::move(e));
+      });
+      return steps;
     } else {
       require(false, "envs", config_.envs, "this method acts in one environment at a time (no act_batch)");
-      return false;
+      return 0;
     }
   }
 
@@ -669,7 +689,7 @@ class Trainer {
 
   void maybe_evaluate() {
     const long i = env_steps_ / limit_;
-    if constexpr (on_policy) {  // a rollout can pass several multiples of eval_interval at once
+    if (on_policy || config_.envs > 1) {  // a rollout can pass several multiples of eval_interval at once
       if (last_eval_iteration_ < 0 || i / config_.eval_interval != last_eval_iteration_ / config_.eval_interval) evaluate_now();
     } else if (i != last_eval_iteration_ && i % config_.eval_interval == 0) {
       evaluate_now();
