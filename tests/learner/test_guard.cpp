@@ -73,6 +73,25 @@ TEST_CASE("a non-finite reward or observation stops the run naming the environme
   }
 }
 
+TEST_CASE("with several environments, a non-finite observation stops the run naming the environment and its rollout",
+          "[train][guard][envs]") {
+  // three environments, each a copy of the loop's (its own episode count): the loop's environment has played the
+  // 20 warm-up episodes, so it breaks first, in its 10th iteration — the rollout that began after 40 + 9 × 3 × 2 = 94
+  // steps (episode 48 on), at the first step of its episode; that rollout is dropped whole
+  Cosil agent = Cosil::for_env<test::CueEnv>(test::small_config(), 0);
+  BrokenCueEnv env, eval_env;
+  env.fault = BrokenCueEnv::inf_observation;
+  TrainConfig t = test::micro_train(100, 0, 5, 5);
+  t.envs = 3;
+  Trainer trainer(agent, env, eval_env, &test::cue_expert, t);
+  const TrainResult r = trainer.run();
+  INFO(r.stopped);
+  CHECK_THAT(r.stopped, Catch::Contains("non-finite observation[1] = inf in environment 0 at t = 1 of the rollout that began "
+                                        "after environment step 94 (episode 48 on)"));
+  CHECK(r.env_steps == 94);
+  CHECK(r.episodes == 47);
+}
+
 TEST_CASE("an update that diverges stops the run naming the quantity, the update and the method; the last good "
           "checkpoint stays", "[train][guard]") {
   const auto dir = fresh_dir("diverge");

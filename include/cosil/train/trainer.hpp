@@ -457,9 +457,10 @@ class Trainer {
   /// `count` whole episodes from `envs` environments stepped together, one batched forward of the training
   /// policy per step (the rollout policy's batch, Agent::act_batch): each slot plays episodes with its own
   /// environment and random stream while episodes remain to be started; episodes enter the replay in the order
-  /// they end (deterministic for a fixed `envs`), all of them once the last has ended. An interrupted rollout is
-  /// dropped whole — every stream, the step and episode counts put back — so a resumed run collects it again
-  /// exactly. Returns the steps collected; 0 when dropped or when a non-finite observation stopped the run.
+  /// they end (deterministic for a fixed `envs`), all of them once the last has ended. A rollout that is
+  /// interrupted, or stopped by a non-finite observation or reward (named by environment and t), is dropped whole —
+  /// every stream, the step and episode counts put back — so a resumed run collects it again exactly. Returns the
+  /// steps collected; 0 when dropped.
   long collect_rollout(int count) {
     if constexpr (requires(std::vector<typename AgentT::ActingState*> st, std::vector<const observation_t<E>*> o,
                            std::vector<Rng*> r, std::vector<action_t<E>> a) { learner_.act_batch(st, o, false, r, a); }) {
@@ -484,10 +485,24 @@ class Trainer {
         if constexpr (FeaturedEnv<E>)
           if (record_states_) sl.episode.record_state(state_features(slot_env(i).state()));
       };
+      // dropped (interrupted, or a non-finite observation): the streams and counts as before the rollout
+      const auto give_back = [&] {
+        rng_ = rng_before;
+        slot_rngs_ = slots_before;
+        env_steps_ = steps_before;
+        episodes_ = episodes_before;
+        return 0L;
+      };
+      const auto sound = [&](const auto& o, double reward, int t, int i) {  // named from the rollout's start
+        return environment_sound(o, reward, [&] {
+          return detail::concat(" in environment ", i, " at t = ", t, " of the rollout that began after environment step ",
+                                steps_before, " (episode ", episodes_before + 1, " on)");
+        });
+      };
       const auto begin = [&](int i) {
         Slot& sl = slots[static_cast<std::size_t>(i)];
         sl.obs = timed(time_.environment, [&] { return slot_env(i).reset(slot_rng(i)); });
-        if (!environment_sound(sl.obs, 0.0, 0)) return false;
+        if (!sound(sl.obs, 0.0, 0, i)) return false;
         const auto expert = timed(time_.expert, [&] { return labels_(slot_env(i)); });
         timed(time_.replay, [&] {
           sl.episode.begin(sl.obs, expert);
@@ -500,7 +515,7 @@ class Trainer {
         return true;
       };
       for (int i = 0; i < std::min(N, count); ++i)
-        if (!begin(i)) return 0;
+        if (!begin(i)) return give_back();
       std::vector<typename AgentT::ActingState*> states;
       std::vector<const observation_t<E>*> observations;
       std::vector<Rng*> rngs;
@@ -508,13 +523,7 @@ class Trainer {
       std::vector<action_t<E>> actions;
       long steps = 0;
       while (static_cast<int>(ended.size()) < count) {
-        if (detail::interrupt_flag().load()) {  // give everything back: the rollout is collected again on resume
-          rng_ = rng_before;
-          slot_rngs_ = slots_before;
-          env_steps_ = steps_before;
-          episodes_ = episodes_before;
-          return 0;
-        }
+        if (detail::interrupt_flag().load()) return give_back();  // the rollout is collected again on resume
         states.clear();
         observations.clear();
         rngs.clear();
@@ -533,7 +542,7 @@ class Trainer {
           Slot& sl = slots[static_cast<std::size_t>(i)];
           const auto st = timed(time_.environment, [&] { return slot_env(i).step(actions[k]); });
           ++sl.steps;
-          if (!environment_sound(st.observation, st.reward, sl.steps)) return 0;
+          if (!sound(st.observation, st.reward, sl.steps, i)) return give_back();
           const auto expert = timed(time_.expert, [&] { return labels_(slot_env(i)); });
           {
             const Stopwatch watch{time_.replay};
@@ -549,7 +558,7 @@ class Trainer {
             steps += sl.steps;
             ++episodes_;
             sl.active = false;
-            if (started < count && !begin(i)) return 0;
+            if (started < count && !begin(i)) return give_back();
           }
         }
       }
@@ -675,7 +684,13 @@ class Trainer {
   /// reward; `t` is the step within the episode (0: the reset).
   template <class Observation>
   bool environment_sound(const Observation& o, double reward, int t) {
-    const auto where = [&] { return detail::concat(" at environment step ", env_steps_ + t, " (episode ", episodes_ + 1, ", t = ", t, ")"); };
+    return environment_sound(o, reward, [&] {
+      return detail::concat(" at environment step ", env_steps_ + t, " (episode ", episodes_ + 1, ", t = ", t, ")");
+    });
+  }
+  /// The same, with `where()` naming the place.
+  template <class Observation, class Where>
+  bool environment_sound(const Observation& o, double reward, const Where& where) {
     if (const std::string bad = detail::first_non_finite(o); !bad.empty()) {  // cosil/core/check_env.hpp
       result_.stopped = "non-finite " + bad + where();
       return false;
