@@ -481,10 +481,6 @@ class Trainer {
       std::vector<EpisodeT> ended;  // in the order they end; into the replay when the rollout is complete
       ended.reserve(static_cast<std::size_t>(count));
       int started = 0;
-      const auto record_slot_state = [&](Slot& sl, int i) {
-        if constexpr (FeaturedEnv<E>)
-          if (record_states_) sl.episode.record_state(state_features(slot_env(i).state()));
-      };
       // dropped (interrupted, or a non-finite observation): the streams and counts as before the rollout
       const auto give_back = [&] {
         rng_ = rng_before;
@@ -506,7 +502,7 @@ class Trainer {
         const auto expert = timed(time_.expert, [&] { return labels_(slot_env(i)); });
         timed(time_.replay, [&] {
           sl.episode.begin(sl.obs, expert);
-          record_slot_state(sl, i);
+          record_state(sl.episode, slot_env(i));
         });
         sl.state = learner_.initial_state();
         sl.steps = 0;
@@ -521,7 +517,6 @@ class Trainer {
       std::vector<Rng*> rngs;
       std::vector<int> active;
       std::vector<action_t<E>> actions;
-      long steps = 0;
       while (static_cast<int>(ended.size()) < count) {
         if (detail::interrupt_flag().load()) return give_back();  // the rollout is collected again on resume
         states.clear();
@@ -548,14 +543,13 @@ class Trainer {
             const Stopwatch watch{time_.replay};
             sl.episode.record(actions[k], st.reward, st.terminated, st.observation, expert);
             if constexpr (records_behaviour) sl.episode.record_behaviour(sl.state.sample);
-            record_slot_state(sl, i);
+            record_state(sl.episode, slot_env(i));
           }
           sl.obs = st.observation;
           if (st.done() || sl.steps >= limit_) {
             sl.episode.success = st.success;
             ended.push_back(std::move(sl.episode));
             env_steps_ += sl.steps;
-            steps += sl.steps;
             ++episodes_;
             sl.active = false;
             if (started < count && !begin(i)) return give_back();
@@ -565,17 +559,17 @@ class Trainer {
       timed(time_.replay, [&] {
         for (EpisodeT& e : ended) replay_.add(std::move(e));
       });
-      return steps;
+      return env_steps_ - steps_before;
     } else {
       require(false, "envs", config_.envs, "this method acts in one environment at a time (no act_batch)");
       return 0;
     }
   }
 
-  /// The true state's features after reset() or step(), for an asymmetric critic.
-  void record_state() {
+  /// The true state's features of `env` after reset() or step(), into `episode`, for an asymmetric critic.
+  void record_state(EpisodeT& episode, const E& env) {
     if constexpr (FeaturedEnv<E>)
-      if (record_states_) episode_.record_state(state_features(env_.state()));
+      if (record_states_) episode.record_state(state_features(env.state()));
   }
 
   static double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
@@ -605,7 +599,7 @@ class Trainer {
       const auto expert = timed(time_.expert, [&] { return labels_(env_); });
       const Stopwatch watch{time_.replay};
       episode_.begin(obs, expert);
-      record_state();
+      record_state(episode_, env_);
     }
     auto state = learner_.initial_state();
     const auto policy = rollout::training_policy(learner_);
@@ -623,7 +617,7 @@ class Trainer {
         const Stopwatch watch{time_.replay};
         episode_.record(a, st.reward, st.terminated, st.observation, expert);
         if constexpr (records_behaviour) episode_.record_behaviour(state.sample);
-        record_state();
+        record_state(episode_, env_);
       }
       obs = st.observation;
     } while (!st.done() && steps < limit_ && !detail::interrupt_flag().load());
