@@ -9,10 +9,10 @@ set xlabel "environment steps"
 set ylabel "success rate"
 set key below left horizontal maxcols 2
 set yrange [-0.02:1.02]
-plot "results-block-picking-short.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#1f77b4" fs transparent solid 0.18 noborder notitle, \
-     '' index 0 using 1:2 with lines lw 2 lc rgb "#1f77b4" title "cosil (4 seeds)", \
-     "results-block-picking-short.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#d62728" fs transparent solid 0.18 noborder notitle, \
-     '' index 1 using 1:2 with lines lw 2 lc rgb "#d62728" title "sac (4 seeds)", \
+plot "results-block-picking-short.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
+     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)", \
+     "results-block-picking-short.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "sac (4 seeds)", \
      1 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
      0 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
 set title "block-picking"
@@ -20,10 +20,10 @@ set xlabel "environment steps"
 set ylabel "return"
 set key below left horizontal maxcols 2
 set autoscale y
-plot "results-block-picking-short.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#1f77b4" fs transparent solid 0.18 noborder notitle, \
-     '' index 2 using 1:2 with lines lw 2 lc rgb "#1f77b4" title "cosil (4 seeds)", \
-     "results-block-picking-short.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#d62728" fs transparent solid 0.18 noborder notitle, \
-     '' index 3 using 1:2 with lines lw 2 lc rgb "#d62728" title "sac (4 seeds)", \
+plot "results-block-picking-short.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
+     '' index 2 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)", \
+     "results-block-picking-short.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 3 using 1:2 with lines lw 2 lc rgb "#D55E00" title "sac (4 seeds)", \
      1 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
      0 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
 unset multiplot

@@ -9,22 +9,22 @@ set xlabel "environment steps"
 set ylabel "return"
 set key below left horizontal maxcols 2
 set autoscale y
-plot "results-main-lunarlander-p-x0.1.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#1f77b4" fs transparent solid 0.18 noborder notitle, \
-     '' index 0 using 1:2 with lines lw 2 lc rgb "#1f77b4" title "adv-off (4 seeds)", \
-     "results-main-lunarlander-p-x0.1.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#d62728" fs transparent solid 0.18 noborder notitle, \
-     '' index 1 using 1:2 with lines lw 2 lc rgb "#d62728" title "bc+sac (4 seeds)", \
-     "results-main-lunarlander-p-x0.1.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#2ca02c" fs transparent solid 0.18 noborder notitle, \
-     '' index 2 using 1:2 with lines lw 2 lc rgb "#2ca02c" title "bc2sac (4 seeds)", \
-     "results-main-lunarlander-p-x0.1.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#ff7f0e" fs transparent solid 0.18 noborder notitle, \
-     '' index 3 using 1:2 with lines lw 2 lc rgb "#ff7f0e" title "cosil (4 seeds)", \
-     "results-main-lunarlander-p-x0.1.png.dat" index 4 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#9467bd" fs transparent solid 0.18 noborder notitle, \
-     '' index 4 using 1:2 with lines lw 2 lc rgb "#9467bd" title "dagger (4 seeds)", \
-     "results-main-lunarlander-p-x0.1.png.dat" index 5 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#8c564b" fs transparent solid 0.18 noborder notitle, \
-     '' index 5 using 1:2 with lines lw 2 lc rgb "#8c564b" title "sac (4 seeds)", \
-     "results-main-lunarlander-p-x0.1.png.dat" index 6 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#e377c2" fs transparent solid 0.18 noborder notitle, \
-     '' index 6 using 1:2 with lines lw 2 lc rgb "#e377c2" title "sac, memory none (4 seeds)", \
-     "results-main-lunarlander-p-x0.1.png.dat" index 7 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#17becf" fs transparent solid 0.18 noborder notitle, \
-     '' index 7 using 1:2 with lines lw 2 lc rgb "#17becf" title "td3 (4 seeds)", \
-     156.956023 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
-     -203.444735 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
+plot "results-main-lunarlander-p-x0.1.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
+     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (4 seeds)", \
+     "results-main-lunarlander-p-x0.1.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "bc+sac (4 seeds)", \
+     "results-main-lunarlander-p-x0.1.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#009E73" fs transparent solid 0.18 noborder notitle, \
+     '' index 2 using 1:2 with lines lw 2 lc rgb "#009E73" title "bc2sac (4 seeds)", \
+     "results-main-lunarlander-p-x0.1.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#CC79A7" fs transparent solid 0.18 noborder notitle, \
+     '' index 3 using 1:2 with lines lw 2 lc rgb "#CC79A7" title "cosil (4 seeds)", \
+     "results-main-lunarlander-p-x0.1.png.dat" index 4 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#E69F00" fs transparent solid 0.18 noborder notitle, \
+     '' index 4 using 1:2 with lines lw 2 lc rgb "#E69F00" title "dagger (4 seeds)", \
+     "results-main-lunarlander-p-x0.1.png.dat" index 5 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#56B4E9" fs transparent solid 0.18 noborder notitle, \
+     '' index 5 using 1:2 with lines lw 2 lc rgb "#56B4E9" title "sac (4 seeds)", \
+     "results-main-lunarlander-p-x0.1.png.dat" index 6 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#332288" fs transparent solid 0.18 noborder notitle, \
+     '' index 6 using 1:2 with lines lw 2 lc rgb "#332288" title "sac, memory none (4 seeds)", \
+     "results-main-lunarlander-p-x0.1.png.dat" index 7 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#999933" fs transparent solid 0.18 noborder notitle, \
+     '' index 7 using 1:2 with lines lw 2 lc rgb "#999933" title "td3 (4 seeds)", \
+     156.955956 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
+     -203.444431 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
 unset multiplot

@@ -25,6 +25,6 @@ plot "results-main-lunarlander-v-x0.1.png.dat" index 0 using 1:($2-$3):($2+$3) w
      '' index 6 using 1:2 with lines lw 2 lc rgb "#332288" title "sac, memory none (4 seeds)", \
      "results-main-lunarlander-v-x0.1.png.dat" index 7 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#999933" fs transparent solid 0.18 noborder notitle, \
      '' index 7 using 1:2 with lines lw 2 lc rgb "#999933" title "td3 (4 seeds)", \
-     156.956023 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
-     -203.444735 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
+     156.955956 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
+     -203.444431 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
 unset multiplot

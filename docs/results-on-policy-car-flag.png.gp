@@ -9,12 +9,12 @@ set xlabel "environment steps"
 set ylabel "success rate"
 set key below left horizontal maxcols 2
 set yrange [-0.02:1.02]
-plot "results-on-policy-car-flag.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#1f77b4" fs transparent solid 0.18 noborder notitle, \
-     '' index 0 using 1:2 with lines lw 2 lc rgb "#1f77b4" title "adv-on (4 seeds)", \
-     "results-on-policy-car-flag.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#d62728" fs transparent solid 0.18 noborder notitle, \
-     '' index 1 using 1:2 with lines lw 2 lc rgb "#d62728" title "cosil (4 seeds)", \
-     "results-on-policy-car-flag.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#2ca02c" fs transparent solid 0.18 noborder notitle, \
-     '' index 2 using 1:2 with lines lw 2 lc rgb "#2ca02c" title "ppo, memory gru (4 seeds)", \
+plot "results-on-policy-car-flag.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
+     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-on (4 seeds)", \
+     "results-on-policy-car-flag.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil (4 seeds)", \
+     "results-on-policy-car-flag.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#009E73" fs transparent solid 0.18 noborder notitle, \
+     '' index 2 using 1:2 with lines lw 2 lc rgb "#009E73" title "ppo, memory gru (4 seeds)", \
      0.42 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
      0.115 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
 set title "car-flag"
@@ -22,12 +22,12 @@ set xlabel "environment steps"
 set ylabel "return"
 set key below left horizontal maxcols 2
 set autoscale y
-plot "results-on-policy-car-flag.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#1f77b4" fs transparent solid 0.18 noborder notitle, \
-     '' index 3 using 1:2 with lines lw 2 lc rgb "#1f77b4" title "adv-on (4 seeds)", \
-     "results-on-policy-car-flag.png.dat" index 4 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#d62728" fs transparent solid 0.18 noborder notitle, \
-     '' index 4 using 1:2 with lines lw 2 lc rgb "#d62728" title "cosil (4 seeds)", \
-     "results-on-policy-car-flag.png.dat" index 5 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#2ca02c" fs transparent solid 0.18 noborder notitle, \
-     '' index 5 using 1:2 with lines lw 2 lc rgb "#2ca02c" title "ppo, memory gru (4 seeds)", \
+plot "results-on-policy-car-flag.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
+     '' index 3 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-on (4 seeds)", \
+     "results-on-policy-car-flag.png.dat" index 4 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 4 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil (4 seeds)", \
+     "results-on-policy-car-flag.png.dat" index 5 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#009E73" fs transparent solid 0.18 noborder notitle, \
+     '' index 5 using 1:2 with lines lw 2 lc rgb "#009E73" title "ppo, memory gru (4 seeds)", \
      0.056 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
      -1.532 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
 unset multiplot

@@ -282,7 +282,8 @@ int summarize(int argc, char** argv) {
           "four seeds of one configuration); a folder is searched for run folders. --markdown prints instead one\n"
           "table row per configuration (domain, label, seeds): final and best success and return, mean +- std over\n"
           "its seeds. --curve writes the learning curve of all the runs given: per evaluation index, the mean env\n"
-          "step and the mean and standard deviation of the return and the success rate.\n");
+          "step and the mean and standard deviation of the return and the success rate; its last row is every\n"
+          "run's final evaluation (the curves of cosil plot are built the same way).\n");
       return 0;
     }
     if (a == "--curve") {
@@ -371,10 +372,11 @@ int plot(int argc, char** argv) {
       std::printf(
           "usage: cosil plot RUN_OR_FOLDER... --out FIGURE.png|FIGURE.svg [--metric success|return|alpha|divergence|entropy[,...]]\n"
           "                  [--title TEXT] [--reference-episodes K] [--no-reference]\n"
-          "Learning curves against environment steps: mean +- sample std over the seeds of each configuration, one\n"
-          "line per configuration (labelled by what differs between them, e.g. the method), one panel per domain and\n"
-          "metric; for success and return the state expert's and a uniform-random policy's level (K episodes,\n"
-          "default 200) as dashed lines. A folder is searched for run folders. Needs gnuplot (gnuplot-nox); the\n"
+          "Learning curves against environment steps: mean +- sample std over the seeds of each configuration (the\n"
+          "evaluations matched by index, the last point each seed's final evaluation), one line per configuration\n"
+          "(labelled by what differs between them, e.g. the method), one panel per domain and metric; for success\n"
+          "and return the state expert's and a uniform-random policy's level (K episodes, default 200) as dashed\n"
+          "lines. A folder is searched for run folders. Needs gnuplot (gnuplot-nox); the\n"
           "figure's data (FIGURE.dat) and gnuplot script (FIGURE.gp) are written beside it, e.g. curves.png.dat.\n");
       return 0;
     }

@@ -151,8 +151,12 @@ inline std::vector<Group> group_runs(const std::vector<Run>& runs) {
   return out;
 }
 
-/// A group's learning curve in one progress.csv column: per evaluation index (up to the shortest run), the mean
-/// environment step and the mean and sample std of the column over the runs.
+/// A group's learning curve in one progress.csv column: per evaluation, the mean environment step and the mean and
+/// sample std of the column over the runs. Evaluations are matched by index up to the shortest run's last but one;
+/// the curve's last point is every run's own final evaluation, so that it is the "final" of `cosil summarize` and
+/// of the results' tables. (A run whose last iteration crosses the budget just after a scheduled evaluation has one
+/// evaluation more than its neighbours, at the end; matching by index alone would drop the final evaluation of that
+/// run and plot a neighbouring run's final beside its second-to-last.)
 struct Curve {
   std::vector<double> steps, mean, std;
 };
@@ -160,10 +164,12 @@ inline Curve curve_of(const Group& g, const std::string& column) {
   std::size_t shortest = SIZE_MAX;
   for (const Run* r : g.runs) shortest = std::min(shortest, r->progress.rows.size());
   Curve c;
+  if (g.runs.empty() || shortest == 0) return c;
   for (std::size_t k = 0; k < shortest; ++k) {
     std::vector<double> steps, values;
     for (const Run* r : g.runs) {
-      const auto& row = r->progress.rows[k];
+      const auto& rows = r->progress.rows;
+      const auto& row = k + 1 < shortest ? rows[k] : rows.back();
       steps.push_back(row[static_cast<std::size_t>(r->progress.column("env_step", r->dir.string()))]);
       values.push_back(row[static_cast<std::size_t>(r->progress.column(column, r->dir.string()))]);
     }

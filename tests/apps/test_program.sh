@@ -159,6 +159,23 @@ rows=$("$cosil" summarize "$dir/plot" --markdown | grep -c "^| car-flag |")
 [ "$rows" = 2 ] || fail "summarize --markdown: $rows rows for 2 configurations"
 echo "ok: summarize --markdown has one row per configuration"
 passed=$((passed + 1))
+# a seed with one evaluation more than the other (its last iteration crossed the budget after a scheduled one): the
+# curve's last point is each seed's final evaluation, the "final" of summarize, not the longer seed's last but one
+mkdir -p "$dir/uneven"
+cp -r "$dir/plot/cosil-0" "$dir/uneven/a"
+cp -r "$dir/plot/cosil-1" "$dir/uneven/b"
+awk -F, -v OFS=, 'NR > 1 { last = $0 } { print } END { $0 = last; $1 = $1 + 7; $6 = 0.875; print }' \
+  "$dir/plot/cosil-1/progress.csv" > "$dir/uneven/b/progress.csv"
+final_a=$(awk -F, 'END { print $6 }' "$dir/uneven/a/progress.csv")
+"$cosil" plot "$dir/uneven" --out "$dir/fig/uneven.svg" --no-reference >/dev/null || fail "cosil plot (uneven runs)"
+plotted=$(awk '/^# panel car-flag success/ { p = 1; next } p && NF == 4 { last = $2 } p && /^$/ { p = 0 } END { print last }' "$dir/fig/uneven.svg.dat")
+awk -v p="$plotted" -v a="$final_a" 'BEGIN { exit !(p - (a + 0.875) / 2 < 1e-9 && (a + 0.875) / 2 - p < 1e-9) }' ||
+  fail "the plotted final success is $plotted, not the mean of the seeds' finals ($final_a, 0.875)"
+"$cosil" summarize "$dir/uneven" --curve "$dir/fig/uneven.csv" >/dev/null || fail "cosil summarize --curve (uneven runs)"
+tail -1 "$dir/fig/uneven.csv" | awk -F, -v a="$final_a" '{ m = (a + 0.875) / 2; exit !($5 - m < 1e-9 && m - $5 < 1e-9) }' ||
+  fail "summarize --curve's last row is '$(tail -1 "$dir/fig/uneven.csv")', not the mean of the seeds' finals"
+echo "ok: plot and summarize --curve end on every seed's final evaluation when the seeds have unequal evaluation counts"
+passed=$((passed + 1))
 expect_refusal "must be a .png or an .svg" "$cosil" plot "$dir/plot" --out "$dir/fig/curves.jpg"
 expect_refusal "--metric = 'speed'" "$cosil" plot "$dir/plot" --out "$dir/fig/x.png" --metric speed
 # Block-Picking (when this build has the Bullet adapter): the pixel path end to end — one tiny COSIL run, its
