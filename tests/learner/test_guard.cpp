@@ -92,6 +92,48 @@ TEST_CASE("with several environments, a non-finite observation stops the run nam
   CHECK(r.episodes == 47);
 }
 
+namespace {
+/// The cue task cut to one step until the `from`-th episode; from then on two steps, the second with an +inf
+/// observation. Beside copies of it that have played fewer episodes, the one that breaks does so after the
+/// others' episodes of the same rollout have ended.
+struct LateBreakingCueEnv : test::CueEnv {
+  int from = 45, episodes = 0, t = 0;
+  ObservationSpace::Observation reset(Rng& rng) {
+    ++episodes;
+    t = 0;
+    return test::CueEnv::reset(rng);
+  }
+  Step<ObservationSpace::Observation> step(const int& action) {
+    auto st = test::CueEnv::step(action);
+    ++t;
+    if (episodes < from && t == 1) st.terminated = true;
+    if (episodes >= from && t == 2) st.observation[1] = std::numeric_limits<float>::infinity();
+    return st;
+  }
+};
+}  // namespace
+
+TEST_CASE("with several environments, a rollout dropped after some of its episodes ended gives their counts back",
+          "[train][guard][envs]") {
+  // one-step episodes: the warm-up's 20 x 2 steps are 40 episodes, then 4 iterations x 3 = 52 episodes and steps;
+  // in the 5th iteration environments 1 and 2 end their one-step episodes, then environment 0 (episode 45 of its
+  // own) breaks at t = 2: the rollout is dropped whole, so the counts are those of the 52 episodes the replay
+  // holds, not 54
+  Cosil agent = Cosil::for_env<LateBreakingCueEnv>(test::small_config(), 0);
+  LateBreakingCueEnv env, eval_env;
+  TrainConfig t = test::micro_train(100, 0, 5, 5);
+  t.envs = 3;
+  Trainer trainer(agent, env, eval_env, &test::cue_expert, t);
+  const TrainResult r = trainer.run();
+  INFO(r.stopped);
+  CHECK_THAT(r.stopped, Catch::Contains("non-finite observation[1] = inf in environment 0 at t = 2 of the rollout that began "
+                                        "after environment step 52 (episode 53 on)"));
+  CHECK(r.env_steps == 52);
+  CHECK(r.episodes == 52);
+  CHECK(trainer.replay().transitions() == 52);
+  CHECK(trainer.replay().episodes() == 52);
+}
+
 TEST_CASE("an update that diverges stops the run naming the quantity, the update and the method; the last good "
           "checkpoint stays", "[train][guard]") {
   const auto dir = fresh_dir("diverge");
