@@ -150,8 +150,11 @@ int train_with(const RunOptions& o) {
 }
 
 template <class Env, class Memory>
-int eval_with(const RunOptions& o, const std::filesystem::path& dir, int episodes, std::uint64_t seed) {
+int eval_with(const RunOptions& o, const std::filesystem::path& dir, int episodes, std::uint64_t seed, Acting acting) {
   auto policy = Policy<typename Env::ActionSpace, Memory>::template load<typename Env::ObservationSpace>(dir / "policy.cosil");
+  if (acting == Acting::sampled && policy.head() == PolicyHead::deterministic_tanh)
+    throw Error("--sampled: the policy of " + dir.string() + " (method " + o.method +
+                ") is deterministic, it has no distribution to sample; evaluate it without --sampled");
   Env env;
   std::deque<Env> more;  // the episodes played beside env's (--envs)
   const int slots = std::min(o.train.eval_envs, episodes);
@@ -160,11 +163,11 @@ int eval_with(const RunOptions& o, const std::filesystem::path& dir, int episode
   std::vector<Env*> envs{&env};
   for (Env& e : more) envs.push_back(&e);
   Rng rng(seed);
-  const Evaluation ev = evaluate(policy, std::span<Env* const>(envs), episodes, rng);
-  std::printf("{\"run\": \"%s\", \"domain\": \"%s\", \"method\": \"%s\", \"episodes\": %d, \"seed\": %llu, \"return\": %.6g, "
-              "\"success\": %.6g, \"length\": %.6g}\n",
+  const Evaluation ev = evaluate(policy, std::span<Env* const>(envs), episodes, rng, acting);
+  std::printf("{\"run\": \"%s\", \"domain\": \"%s\", \"method\": \"%s\", \"episodes\": %d, \"seed\": %llu, \"acting\": \"%s\", "
+              "\"return\": %.6g, \"success\": %.6g, \"length\": %.6g}\n",
               dir.string().c_str(), o.domain.c_str(), o.method.c_str(), episodes, static_cast<unsigned long long>(seed),
-              ev.mean_return, ev.success_rate, ev.mean_length);
+              acting == Acting::sampled ? "sampled" : "deterministic", ev.mean_return, ev.success_rate, ev.mean_length);
   return 0;
 }
 
@@ -207,9 +210,9 @@ struct Domain {
       return with_method<Space, M>(o.method, [&]<class AgentT>() { return train_with<Env, ExpertT, AgentT>(o); });
     });
   }
-  static int eval(const RunOptions& o, const std::filesystem::path& dir, int episodes, std::uint64_t seed) {
+  static int eval(const RunOptions& o, const std::filesystem::path& dir, int episodes, std::uint64_t seed, Acting acting) {
     find_method(o.method);
-    return with_memory(o.memory, [&]<class M>() { return eval_with<Env, M>(o, dir, episodes, seed); });
+    return with_memory(o.memory, [&]<class M>() { return eval_with<Env, M>(o, dir, episodes, seed, acting); });
   }
   static Reference reference(int episodes, std::uint64_t seed) { return reference_of<Env, ExpertT>(episodes, seed); }
 };
@@ -218,7 +221,7 @@ struct Domain {
 struct DomainEntry {
   DomainInfo info;
   int (*train)(const RunOptions&);
-  int (*eval)(const RunOptions&, const std::filesystem::path&, int, std::uint64_t);
+  int (*eval)(const RunOptions&, const std::filesystem::path&, int, std::uint64_t, Acting);
   Reference (*reference)(int episodes, std::uint64_t seed);
 };
 

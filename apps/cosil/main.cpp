@@ -236,14 +236,16 @@ int train(int argc, char** argv) {
 }
 
 int eval(int argc, char** argv) {
-  const Args a(argc, argv, 2, {{"run", ""}, {"episodes", ""}, {"seed", ""}, {"threads", ""}, {"envs", ""}});
+  const Args a(argc, argv, 2, {{"run", ""}, {"episodes", ""}, {"seed", ""}, {"threads", ""}, {"envs", ""}, {"sampled", ""}}, {"sampled"});
   if (a.help()) {
     std::printf(
-        "usage: cosil eval --run DIR [--episodes K] [--seed S] [--envs N] [--threads T]\n"
+        "usage: cosil eval --run DIR [--episodes K] [--seed S] [--envs N] [--threads T] [--sampled]\n"
         "Plays K deterministic episodes (default: the run's evaluation count) of the run's saved policy (policy.cosil,\n"
         "through cosil::Policy) on fresh environments seeded with S (default: the run's seed + 1); prints one JSON line.\n"
         "--envs N: at most N episodes side by side, one batched forward per step (default 32; 1: one at a time);\n"
-        "episode i is the same episode whatever N, up to the rounding of the batched products.\n");
+        "episode i is the same episode whatever N, up to the rounding of the batched products.\n"
+        "--sampled: act with samples of the policy (as the training rollouts do) instead of its deterministic action\n"
+        "(argmax, tanh of the mean), each episode from its own stream of S; refused for TD3, whose policy has none.\n");
     return 0;
   }
   if (!a.has("run")) throw Error("--run DIR is required");
@@ -255,7 +257,7 @@ int eval(int argc, char** argv) {
   const auto seed = static_cast<std::uint64_t>(a.integer("seed", static_cast<long>(o.train.seed) + 1, 0, 1L << 40));
   nn::set_num_threads(static_cast<int>(a.integer("threads", 1, 1, 256)));
   use_precision(o.precision);  // the run's: its policy is played as it was trained
-  return d.eval(o, dir, episodes, seed);
+  return d.eval(o, dir, episodes, seed, a.has("sampled") ? Acting::sampled : Acting::deterministic);
 }
 
 int list_methods() {

@@ -60,6 +60,17 @@ grep -q "^eval_envs=32$" "$dir/cosil-lstm/run.cfg" || fail "run.cfg does not rec
 echo "ok: cosil eval plays its episodes side by side as one at a time (return $(field "$bat" return)), run.cfg records eval_envs"
 passed=$((passed + 1))
 expect_refusal "--envs = '0'" "$cosil" eval --run "$dir/cosil-lstm" --envs 0
+# sampled evaluation: says so, plays the same episodes one at a time and side by side, acts otherwise than the
+# deterministic policy (Car-Flag's returns are sums of per-step action costs); refused for TD3
+sam1=$("$cosil" eval --run "$dir/cosil-lstm" --episodes 7 --envs 1 --sampled)
+sam=$("$cosil" eval --run "$dir/cosil-lstm" --episodes 7 --sampled)
+echo "$sam" | grep -q '"acting": "sampled"' || fail "cosil eval --sampled does not say so: $sam"
+echo "$bat" | grep -q '"acting": "deterministic"' || fail "cosil eval does not say it is deterministic: $bat"
+[ "$(field "$sam1" length)" = "$(field "$sam" length)" ] || fail "cosil eval --sampled side by side differs from one at a time: $sam vs $sam1"
+[ "$(field "$sam" return)" != "$(field "$bat" return)" ] || fail "cosil eval --sampled returns what the deterministic policy returns: $sam"
+expect_refusal "is deterministic, it has no distribution to sample" "$cosil" eval --run "$dir/td3-lstm" --sampled
+echo "ok: cosil eval --sampled (return $(field "$sam" return) against $(field "$bat" return) deterministic)"
+passed=$((passed + 1))
 # the products' precision: fp32 by default and recorded; bf16 where the CPU has AVX512-BF16 (run, recorded, resumed
 # from its record, evaluated), refused by name where it has not; any other value refused
 grep -q "^precision=fp32$" "$dir/cosil-lstm/run.cfg" || fail "run.cfg does not record precision=fp32"

@@ -1,9 +1,11 @@
 // Batched evaluation (cosil::play_evaluation_episodes, TrainConfig::eval_envs, cosil::Policy::act_batch): the K
 // evaluation episodes played side by side with one batched forward per step are the episodes played one after
 // another — episode by episode, for every kind of head and memory — and the one-environment path is the plain loop
-// of act() and step(), bit for bit.
+// of act() and step(), bit for bit. Sampled evaluation (Acting::sampled, Policy::sample) likewise, and its samples
+// follow the policy's distribution.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <filesystem>
@@ -12,6 +14,7 @@
 
 #include "cosil/core/spaces.hpp"
 #include "cosil/envs/car_flag.hpp"
+#include "cosil/envs/minigrid_crossing.hpp"
 #include "cosil/envs/minigrid_memory.hpp"
 #include "cosil/learner/dagger.hpp"
 #include "cosil/learner/learner.hpp"
@@ -152,9 +155,11 @@ TEST_CASE("evaluation side by side plays the episodes of one after another, for 
     auto ppo = Ppo<Discrete<3>, memory::Gru<16>>::for_env<Categorical>(small(), 6);
     check_same_episodes<decltype(ppo), Categorical>(ppo, 1e-5, true);
   }
-  SECTION("the paper's domains: Minigrid-Memory (SAC-D) and Car-Flag (COSIL)") {  // their own observation types and copies
+  SECTION("the paper's domains: Minigrid-Memory (SAC-D), Minigrid-Crossing (DAgger) and Car-Flag (COSIL)") {  // their own observation types and copies
     auto sacd = Learner<Entropy, Discrete<3>, memory::Lstm<16>>::for_env<envs::MinigridMemory>(small(), 7);
     check_same_episodes<decltype(sacd), envs::MinigridMemory>(sacd, 1e-5, false);
+    auto bc = Dagger<CrossEntropy, Discrete<3>, memory::Lstm<16>>::for_env<envs::MinigridCrossing>(small(), 9);
+    check_same_episodes<decltype(bc), envs::MinigridCrossing>(bc, 1e-5, false);
     auto cosil = Learner<SquaredDistance, Box<1>, memory::Lstm<16>>::for_env<envs::CarFlag>(small(), 8);
     check_same_episodes<decltype(cosil), envs::CarFlag>(cosil, 1e-4, false);
   }
@@ -222,4 +227,115 @@ TEST_CASE("the trainer's evaluation with all episodes side by side matches it on
   TrainConfig bad;
   bad.eval_envs = 0;
   CHECK_THROWS_WITH(bad.validate(), Catch::Contains("eval_envs = 0"));
+}
+
+// Sampled evaluation (cosil::Acting::sampled, `cosil eval --sampled`): the policy's samples, each episode from its
+// own stream, so that episode i is the same with one environment or several; a saved Policy samples what the
+// learner it came from samples; and the samples follow the policy's distribution, not its deterministic action.
+TEST_CASE("sampled evaluation plays episode i alike side by side, and a saved Policy samples what its learner samples",
+          "[learner][evaluation][sampled]") {
+  using E = VariedEpisodes<Box<1>>;
+  using Obs = E::ObservationSpace;
+  auto agent = Learner<SquaredDistance, Box<1>, memory::Lstm<16>>::for_env<E>(small(), 21);
+  const auto path = std::filesystem::temp_directory_path() / "cosil_test_evaluation_sampled.cosil";
+  agent.save_policy(path);
+  auto policy = Policy<Box<1>, memory::Lstm<16>>::load<Obs>(path);
+  std::filesystem::remove(path);
+  constexpr int K = 20;
+  const auto play = [&](auto& who, int envs, Acting acting, Rng& rng) {
+    std::deque<E> pool(static_cast<std::size_t>(envs));
+    std::vector<E*> pointers;
+    for (E& e : pool) pointers.push_back(&e);
+    return play_evaluation_episodes(who, std::span<E* const>(pointers), K, rng, acting);
+  };
+  Rng one_rng(31), deterministic_rng(31);
+  const auto one = play(agent, 1, Acting::sampled, one_rng);
+  const auto deterministic = play(agent, 1, Acting::deterministic, deterministic_rng);
+  int differ = 0;
+  for (int i = 0; i < K; ++i) {
+    CHECK(one[i].length == deterministic[i].length);  // the same episodes (lengths drawn by reset) ...
+    differ += one[i].episode_return != deterministic[i].episode_return;  // ... acted on differently
+  }
+  CHECK(differ >= K / 2);
+  SECTION("side by side") {
+    for (const int n : {3, 7, K}) {
+      INFO("environments side by side: " << n);
+      Rng rng(31);
+      const auto got = play(agent, n, Acting::sampled, rng);
+      for (int i = 0; i < K; ++i) {
+        INFO("episode " << i);
+        CHECK(got[i].length == one[i].length);
+        CHECK(std::abs(got[i].episode_return - one[i].episode_return) <= 1e-5 * (1 + std::abs(one[i].episode_return)));
+      }
+      CHECK(rng.uniform() == Rng(one_rng).uniform());
+    }
+  }
+  SECTION("the saved Policy, one at a time and side by side") {
+    for (const int n : {1, 7}) {
+      INFO("environments side by side: " << n);
+      Rng rng(31);
+      const auto got = play(policy, n, Acting::sampled, rng);
+      for (int i = 0; i < K; ++i) {
+        INFO("episode " << i);
+        if (n == 1) CHECK(got[i].episode_return == one[i].episode_return);  // the same code and streams: bit for bit
+        CHECK(std::abs(got[i].episode_return - one[i].episode_return) <= 1e-5 * (1 + std::abs(one[i].episode_return)));
+      }
+    }
+  }
+}
+
+TEST_CASE("Policy::sample follows the policy's distribution, not its deterministic action", "[learner][evaluation][sampled][policy]") {
+  constexpr int N = 20000;
+  SECTION("categorical: the frequencies of the learner's sampled acting, every action drawn") {
+    using Obs = cosil::ObservationSpace<float, 2>;
+    auto agent = Learner<Entropy, Discrete<3>, memory::Gru<16>>::for_observations<Obs>(small(), 23);
+    const auto path = std::filesystem::temp_directory_path() / "cosil_test_evaluation_categorical.cosil";
+    agent.save_policy(path);
+    auto policy = Policy<Discrete<3>, memory::Gru<16>>::load<Obs>(path);
+    std::filesystem::remove(path);
+    const Obs::Observation obs{0.3f, -0.7f};
+    int from_policy[3] = {0, 0, 0}, from_learner[3] = {0, 0, 0};
+    Rng rng_policy(41), rng_learner(42);
+    for (int k = 0; k < N; ++k) {
+      auto sp = policy.initial_state();
+      auto sl = agent.initial_state();
+      ++from_policy[policy.sample(sp, obs, rng_policy)];
+      ++from_learner[agent.act(sl, obs, false, rng_learner)];
+    }
+    auto det_state = policy.initial_state();
+    const int greedy = policy.act(det_state, obs);
+    for (int a = 0; a < 3; ++a) {
+      INFO("action " << a << ": " << from_policy[a] << " draws of the Policy, " << from_learner[a] << " of the learner");
+      const double p = static_cast<double>(from_learner[a]) / N;
+      CHECK(from_policy[a] > N / 20);  // an untrained policy is far from deterministic: every action is drawn
+      // two independent binomial counts of the same p: their difference has std sqrt(2 N p (1 - p))
+      CHECK(std::abs(from_policy[a] - from_learner[a]) <= 5 * std::sqrt(2.0 * N * p * (1 - p)) + 1);
+    }
+    CHECK(from_policy[greedy] == *std::max_element(from_policy, from_policy + 3));  // the mode is the greedy action
+  }
+  SECTION("squashed Gaussian: the pre-squash samples spread around the mean the deterministic action squashes") {
+    using Obs = cosil::ObservationSpace<float, 2>;
+    auto agent = Learner<SquaredDistance, Box<1>, memory::Lstm<16>>::for_observations<Obs>(small(), 24);
+    const auto path = std::filesystem::temp_directory_path() / "cosil_test_evaluation_gaussian.cosil";
+    agent.save_policy(path);
+    auto policy = Policy<Box<1>, memory::Lstm<16>>::load<Obs>(path);
+    std::filesystem::remove(path);
+    const Obs::Observation obs{-0.2f, 0.5f};
+    Rng rng(43);
+    double sum = 0, sum2 = 0;
+    for (int k = 0; k < N; ++k) {
+      auto st = policy.initial_state();
+      const float a = policy.sample(st, obs, rng)[0];
+      REQUIRE(std::abs(a) < 1.0f);
+      const double u = st.sample(0, 0);  // u = m + σ·ε, kept by the acting state
+      CHECK(std::tanh(u) == Approx(a).margin(1e-6));
+      sum += u;
+      sum2 += u * u;
+    }
+    const double mean = sum / N, sd = std::sqrt(sum2 / N - mean * mean);
+    auto det_state = policy.initial_state();
+    const double m = std::atanh(static_cast<double>(policy.act(det_state, obs)[0]));
+    CHECK(sd > 0.05);
+    CHECK(std::abs(mean - m) <= 5 * sd / std::sqrt(static_cast<double>(N)));
+  }
 }

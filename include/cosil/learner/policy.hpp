@@ -10,7 +10,7 @@
 // memory are compile-time choices, and each is checked against the file with an error that names the mismatch
 // (a file of another action space, memory, width or scalar type is refused before anything is loaded).
 // Deterministic actions (docs/algorithms.md §3.5): argmax of the logits; tanh(m) of a squashed Gaussian;
-// tanh of TD3's output.
+// tanh of TD3's output. sample() draws from the policy instead (the training rollouts' acting).
 #pragma once
 
 #include <algorithm>
@@ -152,6 +152,21 @@ class Policy {
   void act_batch(const std::vector<State*>& states, const std::vector<const Observation*>& observations, std::vector<Action>& actions) {
     unused_rngs_.assign(states.size(), &unused_rng_);
     act_steps<ActionSpaceT>(actor_, head_, shape_.size, states, observations, /*deterministic=*/true, unused_rngs_, actions, acting_);
+  }
+
+  /// A sample of the policy instead of its deterministic action: softmax(logits), or tanh(m + σ·ε) with ε drawn
+  /// from `rng` — the policy the training rollouts act with (§3.5), for evaluating the stochastic policy
+  /// (cosil::Acting::sampled). TD3's policy has no distribution: its sample is its deterministic action.
+  template <class Observation>
+  Action sample(State& state, const Observation& observation, Rng& rng) {
+    return act_step<ActionSpaceT>(actor_, head_, shape_.size, state, observation, /*deterministic=*/false, rng, acting_);
+  }
+  /// K samples at once, episode i drawing from *rngs[i] — sample's action for each, up to the rounding of a
+  /// K-wide product.
+  template <class Observation>
+  void sample_batch(const std::vector<State*>& states, const std::vector<const Observation*>& observations, const std::vector<Rng*>& rngs,
+                    std::vector<Action>& actions) {
+    act_steps<ActionSpaceT>(actor_, head_, shape_.size, states, observations, /*deterministic=*/false, rngs, actions, acting_);
   }
 
  private:

@@ -145,36 +145,61 @@ bool add_environments_like(const E& first, int n, std::deque<E>& out) {
 }
 }  // namespace detail
 
-/// K deterministic episodes of `agent`'s policy (§3.7) played on the environments `envs` side by side, in episode
-/// order: each environment plays one episode after another while episodes remain to be started, and with more than
-/// one environment all those playing act with one batched forward per step where the agent has act_batch (every
+/// How an evaluation acts: the deterministic policy (argmax of the logits, tanh(m); §3.7), the default and what the
+/// training loop's evaluations use, or a sample of the policy (softmax(logits), tanh(m + σ·ε)), the policy of the
+/// training rollouts — to tell a policy that knows the task but loops when it acts greedily from one that does not
+/// know it. TD3's policy has no distribution: sampled, it acts as deterministic.
+enum class Acting { deterministic, sampled };
+
+/// K episodes of `agent`'s policy (§3.7) played on the environments `envs` side by side, in episode order: each
+/// environment plays one episode after another while episodes remain to be started, and with more than one
+/// environment all those playing act with one batched forward per step where the agent has act_batch (every
 /// learner and cosil::Policy; otherwise one act per environment). Episode i is reset by the i-th reset drawing from
 /// `rng`, however many environments there are: deterministic acting draws nothing and an environment draws only
 /// when it is reset (docs/domains.md §0), so episode i is the same episode with one environment or with K — up to
 /// the rounding of a K-wide product instead of a 1-wide one, which can move a return in its last digits or, rarely,
-/// flip an action between two equally good ones. With one environment the agent's act is called step by step.
+/// flip an action between two equally good ones. Sampled acting gives every episode its own action stream, seeded
+/// from `rng`'s state without advancing it and from the episode's index, so that it plays the same episodes as the
+/// deterministic evaluation (the resets draw alike) and episode i alike with one environment or K, up to the same
+/// rounding. With one environment the agent's act is called step by step.
 template <class AgentT, Env E>
-std::vector<EpisodeOutcome> play_evaluation_episodes(AgentT& agent, std::span<E* const> envs, int episodes, Rng& rng) {
+std::vector<EpisodeOutcome> play_evaluation_episodes(AgentT& agent, std::span<E* const> envs, int episodes, Rng& rng,
+                                                     Acting acting = Acting::deterministic) {
   require(!envs.empty(), "evaluation environments", envs.size(), "must be at least one");
   using Action = action_t<E>;
   using Observation = observation_t<E>;
   using State = decltype(agent.initial_state());
+  const bool sampled = acting == Acting::sampled;
+  // a learner acts through act(…, deterministic, rng); a cosil::Policy through act (deterministic) or sample
+  constexpr bool learner = requires(State& st, const Observation& o) { agent.act(st, o, true, rng); };
   constexpr bool learner_batch = requires(std::vector<State*> s, std::vector<const Observation*> o, std::vector<Rng*> r,
                                           std::vector<Action> a) { agent.act_batch(s, o, true, r, a); };
   constexpr bool policy_batch = requires(std::vector<State*> s, std::vector<const Observation*> o, std::vector<Action> a) {
     agent.act_batch(s, o, a);
   };
-  const auto act_one = [&](State& state, const Observation& obs) {
-    if constexpr (requires { agent.act(state, obs, true, rng); }) return agent.act(state, obs, true, rng);
+  constexpr bool policy_sample = requires(State& st, const Observation& o) { agent.sample(st, o, rng); };
+  constexpr bool policy_sample_batch = requires(std::vector<State*> s, std::vector<const Observation*> o, std::vector<Rng*> r,
+                                                std::vector<Action> a) { agent.sample_batch(s, o, r, a); };
+  if (sampled && !(learner || policy_sample))
+    require(false, "acting", "sampled", "needs an agent that can sample its policy (a learner, or one with sample())");
+  const auto act_one = [&](State& state, const Observation& obs, Rng& actions_rng) {
+    if constexpr (learner) return agent.act(state, obs, !sampled, sampled ? actions_rng : rng);
+    else if constexpr (policy_sample) return sampled ? agent.sample(state, obs, actions_rng) : agent.act(state, obs);
     else return agent.act(state, obs);
   };
+  // one batched forward per step for the environments playing, where the agent has one for this way of acting
+  const bool batched = envs.size() > 1 && episodes > 1 && (learner_batch || (sampled ? policy_sample_batch : policy_batch));
   struct Slot {
     bool playing = false;
     int episode = 0, steps = 0;
     double episode_return = 0;
     State state;
     Observation obs{};
+    Rng action_stream;  // sampled acting: this episode's own
   };
+  // sampled: the action streams' seed is read from a copy of `rng`, which the resets alone advance, so that both
+  // ways of acting play the same episodes (the tag keeps the streams apart from the resets' draws)
+  const std::uint64_t actions_seed = sampled ? Rng(rng)() ^ 0x5A3D1E0C7B9F2486ULL : 0;
   std::vector<EpisodeOutcome> outcomes(static_cast<std::size_t>(std::max(episodes, 0)));
   std::vector<Slot> slots(std::min(envs.size(), outcomes.size()));
   int started = 0;
@@ -187,6 +212,7 @@ std::vector<EpisodeOutcome> play_evaluation_episodes(AgentT& agent, std::span<E*
     sl.obs = envs[i]->reset(rng);
     sl.steps = 0;
     sl.episode_return = 0;
+    if (sampled) sl.action_stream.reseed(actions_seed ^ (0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(sl.episode + 1)));
   };
   for (std::size_t i = 0; i < slots.size(); ++i) begin(i);
   std::vector<State*> states;
@@ -198,23 +224,25 @@ std::vector<EpisodeOutcome> play_evaluation_episodes(AgentT& agent, std::span<E*
     states.clear();
     observations.clear();
     playing.clear();
+    rngs.clear();
     for (std::size_t i = 0; i < slots.size(); ++i)
       if (slots[i].playing) {
         playing.push_back(i);
         states.push_back(&slots[i].state);
         observations.push_back(&slots[i].obs);
+        rngs.push_back(sampled ? &slots[i].action_stream : &rng);
       }
     if (playing.empty()) break;
-    if constexpr (learner_batch || policy_batch) {
-      if (slots.size() > 1) {
-        rngs.assign(playing.size(), &rng);
-        if constexpr (learner_batch) agent.act_batch(states, observations, true, rngs, actions);
-        else agent.act_batch(states, observations, actions);
+    if (batched) {
+      if constexpr (learner_batch) agent.act_batch(states, observations, !sampled, rngs, actions);
+      else if (sampled) {
+        if constexpr (policy_sample_batch) agent.sample_batch(states, observations, rngs, actions);
+      } else if constexpr (policy_batch) {
+        agent.act_batch(states, observations, actions);
       }
-    }
-    if (!(learner_batch || policy_batch) || slots.size() == 1) {
+    } else {
       actions.clear();
-      for (std::size_t k = 0; k < playing.size(); ++k) actions.push_back(act_one(*states[k], *observations[k]));
+      for (std::size_t k = 0; k < playing.size(); ++k) actions.push_back(act_one(*states[k], *observations[k], *rngs[k]));
     }
     for (std::size_t k = 0; k < playing.size(); ++k) {
       const std::size_t i = playing[k];
@@ -244,19 +272,19 @@ inline Evaluation summarize_evaluation(const std::vector<EpisodeOutcome>& outcom
   return ev;
 }
 
-/// Deterministic evaluation: K episodes of `agent`'s deterministic policy on `env` (§3.7), one after another.
+/// Evaluation: K episodes of `agent`'s deterministic policy (§3.7; or sampled, Acting) on `env`, one after another.
 /// `agent` is any Agent, or a deployable cosil::Policy.
 template <class AgentT, Env E>
-Evaluation evaluate(AgentT& agent, E& env, int episodes, Rng& rng) {
+Evaluation evaluate(AgentT& agent, E& env, int episodes, Rng& rng, Acting acting = Acting::deterministic) {
   E* const one[] = {&env};
-  return summarize_evaluation(play_evaluation_episodes(agent, std::span<E* const>(one), episodes, rng));
+  return summarize_evaluation(play_evaluation_episodes(agent, std::span<E* const>(one), episodes, rng, acting));
 }
 
 /// The same K episodes on several environments side by side, one batched forward per step
 /// (play_evaluation_episodes).
 template <class AgentT, Env E>
-Evaluation evaluate(AgentT& agent, std::span<E* const> envs, int episodes, Rng& rng) {
-  return summarize_evaluation(play_evaluation_episodes(agent, envs, episodes, rng));
+Evaluation evaluate(AgentT& agent, std::span<E* const> envs, int episodes, Rng& rng, Acting acting = Acting::deterministic) {
+  return summarize_evaluation(play_evaluation_episodes(agent, envs, episodes, rng, acting));
 }
 
 /// The training loop. `Labels` is rollout::ExpertLabels<X> (the expert is queried) or rollout::NoLabels; the
