@@ -10,6 +10,7 @@
 #include <deque>
 #include <filesystem>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "cosil/core/spaces.hpp"
@@ -130,6 +131,16 @@ LearnerConfig small() {
   return cfg;
 }
 
+/// The deployable Policy of `agent`, through the file save_policy writes (`name` keeps the tests' files apart).
+template <class Space, class Memory, class Obs, class AgentT>
+Policy<Space, Memory> saved_policy(const AgentT& agent, const char* name) {
+  const auto path = std::filesystem::temp_directory_path() / (std::string("cosil_test_evaluation_") + name + ".cosil");
+  agent.save_policy(path);
+  auto policy = Policy<Space, Memory>::template load<Obs>(path);
+  std::filesystem::remove(path);
+  return policy;
+}
+
 }  // namespace
 
 TEST_CASE("evaluation side by side plays the episodes of one after another, for every head and memory", "[learner][evaluation]") {
@@ -168,10 +179,7 @@ TEST_CASE("evaluation side by side plays the episodes of one after another, for 
 TEST_CASE("Policy::act_batch gives each episode the action act gives it", "[learner][evaluation][policy]") {
   using Obs = cosil::ObservationSpace<float, 2>;
   auto agent = Learner<SquaredDistance, Box<1>, memory::Lstm<16>>::for_observations<Obs>(small(), 7);
-  const auto path = std::filesystem::temp_directory_path() / "cosil_test_evaluation_policy.cosil";
-  agent.save_policy(path);
-  auto policy = Policy<Box<1>, memory::Lstm<16>>::load<Obs>(path);
-  std::filesystem::remove(path);
+  auto policy = saved_policy<Box<1>, memory::Lstm<16>, Obs>(agent, "policy");
   constexpr int K = 5;
   std::vector<decltype(policy.initial_state())> alone(K), together(K);
   for (int i = 0; i < K; ++i) alone[i] = together[i] = policy.initial_state();
@@ -237,10 +245,7 @@ TEST_CASE("sampled evaluation plays episode i alike side by side, and a saved Po
   using E = VariedEpisodes<Box<1>>;
   using Obs = E::ObservationSpace;
   auto agent = Learner<SquaredDistance, Box<1>, memory::Lstm<16>>::for_env<E>(small(), 21);
-  const auto path = std::filesystem::temp_directory_path() / "cosil_test_evaluation_sampled.cosil";
-  agent.save_policy(path);
-  auto policy = Policy<Box<1>, memory::Lstm<16>>::load<Obs>(path);
-  std::filesystem::remove(path);
+  auto policy = saved_policy<Box<1>, memory::Lstm<16>, Obs>(agent, "sampled");
   constexpr int K = 20;
   const auto play = [&](auto& who, int envs, Acting acting, Rng& rng) {
     std::deque<E> pool(static_cast<std::size_t>(envs));
@@ -289,10 +294,7 @@ TEST_CASE("Policy::sample follows the policy's distribution, not its determinist
   SECTION("categorical: the frequencies of the learner's sampled acting, every action drawn") {
     using Obs = cosil::ObservationSpace<float, 2>;
     auto agent = Learner<Entropy, Discrete<3>, memory::Gru<16>>::for_observations<Obs>(small(), 23);
-    const auto path = std::filesystem::temp_directory_path() / "cosil_test_evaluation_categorical.cosil";
-    agent.save_policy(path);
-    auto policy = Policy<Discrete<3>, memory::Gru<16>>::load<Obs>(path);
-    std::filesystem::remove(path);
+    auto policy = saved_policy<Discrete<3>, memory::Gru<16>, Obs>(agent, "categorical");
     const Obs::Observation obs{0.3f, -0.7f};
     int from_policy[3] = {0, 0, 0}, from_learner[3] = {0, 0, 0};
     Rng rng_policy(41), rng_learner(42);
@@ -316,10 +318,7 @@ TEST_CASE("Policy::sample follows the policy's distribution, not its determinist
   SECTION("squashed Gaussian: the pre-squash samples spread around the mean the deterministic action squashes") {
     using Obs = cosil::ObservationSpace<float, 2>;
     auto agent = Learner<SquaredDistance, Box<1>, memory::Lstm<16>>::for_observations<Obs>(small(), 24);
-    const auto path = std::filesystem::temp_directory_path() / "cosil_test_evaluation_gaussian.cosil";
-    agent.save_policy(path);
-    auto policy = Policy<Box<1>, memory::Lstm<16>>::load<Obs>(path);
-    std::filesystem::remove(path);
+    auto policy = saved_policy<Box<1>, memory::Lstm<16>, Obs>(agent, "gaussian");
     const Obs::Observation obs{-0.2f, 0.5f};
     Rng rng(43);
     double sum = 0, sum2 = 0;
