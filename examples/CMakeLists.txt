@@ -6,6 +6,8 @@ cosil_add_program(example_custom_env custom_env.cpp)
 cosil_add_program(example_car_flag car_flag.cpp)
 cosil_add_program(example_minigrid_memory minigrid_memory.cpp)
 cosil_add_program(example_minigrid_crossing minigrid_crossing.cpp)
+# A trained Minigrid policy against its state expert on fresh episodes (how often it agrees, whether it succeeds).
+cosil_add_program(example_expert_agreement expert_agreement.cpp)
 
 # One example per physics adapter, built when the adapter is on.
 if(COSIL_HAVE_BOX2D)
