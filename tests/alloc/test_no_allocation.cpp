@@ -189,7 +189,7 @@ TEST_CASE("Policy::step on bf16 products allocates nothing after the first call"
   cosil::nn::set_bf16_products(false);
 }
 
-TEST_CASE("Policy::act_batch and a learner's act_batch allocate nothing after the first call", "[alloc][policy]") {
+TEST_CASE("Policy::act_batch, Policy::sample(_batch) and a learner's act_batch allocate nothing after the first call", "[alloc][policy]") {
   using Obs = PolicyObs;
   PolicyAgent agent = PolicyAgent::for_observations<Obs>(cosil::LearnerConfig{}, 4);
   auto policy = deployed(agent);
@@ -208,13 +208,18 @@ TEST_CASE("Policy::act_batch and a learner's act_batch allocate nothing after th
   }
   std::vector<cosil::Box<1>::Action> actions;
   policy.act_batch(pointers, observations, actions);  // sizes the workspaces
+  policy.sample_batch(pointers, observations, rngs, actions);
   agent.act_batch(pointers, observations, /*deterministic=*/false, rngs, actions);
+  (void)policy.sample(states[0], obs[0], streams[0]);
   const long before = allocations.load();
   float sum = 0;
   for (int t = 0; t < 20; ++t) {
     for (auto& o : obs) o[0] = static_cast<float>(t) / 20;
     policy.act_batch(pointers, observations, actions);
     sum += actions[0][0];
+    policy.sample_batch(pointers, observations, rngs, actions);  // sampled evaluation (cosil eval --sampled)
+    sum += actions[1][0];
+    sum += policy.sample(states[2], obs[2], streams[2])[0];
     agent.act_batch(pointers, observations, /*deterministic=*/false, rngs, actions);
     sum += actions[K - 1][0];
   }
