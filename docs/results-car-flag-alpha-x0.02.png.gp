@@ -10,9 +10,9 @@ set ylabel "success rate"
 set key below left horizontal maxcols 2
 set yrange [-0.02:1.02]
 plot "results-car-flag-alpha-x0.02.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
-     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil alpha_mode=adaptive alpha_fixed=1 (4 seeds)", \
+     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil alpha_mode=adaptive (4 seeds)", \
      "results-car-flag-alpha-x0.02.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
-     '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil alpha_mode=exponential alpha_fixed=1 (4 seeds)", \
+     '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil alpha_mode=exponential (4 seeds)", \
      "results-car-flag-alpha-x0.02.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#009E73" fs transparent solid 0.18 noborder notitle, \
      '' index 2 using 1:2 with lines lw 2 lc rgb "#009E73" title "cosil alpha_mode=fixed alpha_fixed=0 (4 seeds)", \
      "results-car-flag-alpha-x0.02.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#CC79A7" fs transparent solid 0.18 noborder notitle, \
@@ -22,7 +22,7 @@ plot "results-car-flag-alpha-x0.02.png.dat" index 0 using 1:($2-$3):($2+$3) with
      "results-car-flag-alpha-x0.02.png.dat" index 5 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#56B4E9" fs transparent solid 0.18 noborder notitle, \
      '' index 5 using 1:2 with lines lw 2 lc rgb "#56B4E9" title "cosil alpha_mode=fixed alpha_fixed=0.9 (4 seeds)", \
      "results-car-flag-alpha-x0.02.png.dat" index 6 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#332288" fs transparent solid 0.18 noborder notitle, \
-     '' index 6 using 1:2 with lines lw 2 lc rgb "#332288" title "cosil alpha_mode=linear alpha_fixed=1 (4 seeds)", \
+     '' index 6 using 1:2 with lines lw 2 lc rgb "#332288" title "cosil alpha_mode=linear (4 seeds)", \
      0.42 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
      0.115 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
 set title "car-flag"
@@ -31,9 +31,9 @@ set ylabel "alpha"
 set key below left horizontal maxcols 2
 set autoscale y
 plot "results-car-flag-alpha-x0.02.png.dat" index 7 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
-     '' index 7 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil alpha_mode=adaptive alpha_fixed=1 (4 seeds)", \
+     '' index 7 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil alpha_mode=adaptive (4 seeds)", \
      "results-car-flag-alpha-x0.02.png.dat" index 8 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
-     '' index 8 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil alpha_mode=exponential alpha_fixed=1 (4 seeds)", \
+     '' index 8 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil alpha_mode=exponential (4 seeds)", \
      "results-car-flag-alpha-x0.02.png.dat" index 9 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#009E73" fs transparent solid 0.18 noborder notitle, \
      '' index 9 using 1:2 with lines lw 2 lc rgb "#009E73" title "cosil alpha_mode=fixed alpha_fixed=0 (4 seeds)", \
      "results-car-flag-alpha-x0.02.png.dat" index 10 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#CC79A7" fs transparent solid 0.18 noborder notitle, \
@@ -43,5 +43,5 @@ plot "results-car-flag-alpha-x0.02.png.dat" index 7 using 1:($2-$3):($2+$3) with
      "results-car-flag-alpha-x0.02.png.dat" index 12 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#56B4E9" fs transparent solid 0.18 noborder notitle, \
      '' index 12 using 1:2 with lines lw 2 lc rgb "#56B4E9" title "cosil alpha_mode=fixed alpha_fixed=0.9 (4 seeds)", \
      "results-car-flag-alpha-x0.02.png.dat" index 13 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#332288" fs transparent solid 0.18 noborder notitle, \
-     '' index 13 using 1:2 with lines lw 2 lc rgb "#332288" title "cosil alpha_mode=linear alpha_fixed=1 (4 seeds)"
+     '' index 13 using 1:2 with lines lw 2 lc rgb "#332288" title "cosil alpha_mode=linear (4 seeds)"
 unset multiplot

@@ -109,9 +109,19 @@ struct Group {
   std::string extra;  // the keys that tell it apart from a group of the same method (group_runs)
 };
 
+/// Whether `key` is used by a run configured as `o`: the α schedules' parameters only by their own mode (a label
+/// "alpha_mode=adaptive alpha_fixed=1" would name a value the run never reads).
+inline bool used_by(const std::string& key, const RunOptions& o) {
+  const AlphaMode mode = o.learner.alpha_mode;
+  if (key == "alpha_fixed") return mode == AlphaMode::fixed;
+  if (key == "alpha_start" || key == "alpha_end") return mode == AlphaMode::linear_decay || mode == AlphaMode::exponential_decay;
+  return true;
+}
+
 /// Groups runs by configuration (everything but the seed) and labels each group by its method (and a memory other
 /// than the default LSTM where memories differ: "sac, memory none"), adding the keys in which it differs from the other groups of its domain
-/// only where that is still ambiguous (an ablation: "cosil alpha_mode=fixed alpha_fixed=0.3").
+/// only where that is still ambiguous (an ablation: "cosil alpha_mode=fixed alpha_fixed=0.3"), and of those the ones
+/// the run uses (used_by) unless that leaves two labels alike.
 inline std::vector<Group> group_runs(const std::vector<Run>& runs) {
   std::map<std::vector<std::string>, Group> by_config;
   for (const auto& r : runs) {
@@ -126,22 +136,32 @@ inline std::vector<Group> group_runs(const std::vector<Run>& runs) {
     const auto& o = g.runs.front()->options;
     g.label = o.method + (memories[g.domain].size() > 1 && o.memory != "lstm" ? ", memory " + o.memory : "");
   }
-  for (auto& [config, g] : groups) {
-    bool ambiguous = false;
-    for (const auto& [other, h] : groups) ambiguous |= &h != &g && h.domain == g.domain && h.label == g.label;
-    if (!ambiguous) continue;
+  // the lines of `config` in which it differs from some other group of `g`'s domain (only those the run uses)
+  const auto differing = [&](const std::vector<std::string>& config, const Group& g, bool only_used) {
     std::string extra;
     for (const auto& line : config) {
       const std::string key = line.substr(0, line.find('='));
       if (key == "domain" || key == "method" || key == "memory" || key == "threads") continue;
+      if (only_used && !used_by(key, g.runs.front()->options)) continue;
       for (const auto& [other, h] : groups)
         if (h.domain == g.domain && std::find(other.begin(), other.end(), line) == other.end()) {
           extra += " " + line;
           break;
         }
     }
-    g.extra = extra;
+    return extra;
+  };
+  for (auto& [config, g] : groups) {
+    bool ambiguous = false;
+    for (const auto& [other, h] : groups) ambiguous |= &h != &g && h.domain == g.domain && h.label == g.label;
+    if (ambiguous) g.extra = differing(config, g, true);
   }
+  for (auto& [config, g] : groups)  // a label left like another's by the keys it does not use gets them back
+    for (const auto& [other, h] : groups)
+      if (&h != &g && h.domain == g.domain && h.label + h.extra == g.label + g.extra) {
+        g.extra = differing(config, g, false);
+        break;
+      }
   std::vector<Group> out;
   for (auto& [config, g] : groups) {
     g.label += g.extra;

@@ -187,6 +187,16 @@ tail -1 "$dir/fig/uneven.csv" | awk -F, -v a="$final_a" '{ m = (a + 0.875) / 2; 
   fail "summarize --curve's last row is '$(tail -1 "$dir/fig/uneven.csv")', not the mean of the seeds' finals"
 echo "ok: plot and summarize --curve end on every seed's final evaluation when the seeds have unequal evaluation counts"
 passed=$((passed + 1))
+# an ablation's labels name the keys that tell its configurations apart, but not the α parameters a mode never reads
+"$cosil" train "${tiny[@]}" --method cosil --alpha fixed:0.3 --out "$dir/ablation/fixed" >/dev/null
+"$cosil" train "${tiny[@]}" --method cosil --out "$dir/ablation/adaptive" >/dev/null
+"$cosil" plot "$dir/ablation" --out "$dir/fig/ablation.svg" --no-reference >/dev/null || fail "cosil plot (ablation)"
+grep -q "^# panel car-flag success, curve cosil alpha_mode=adaptive, 1 runs" "$dir/fig/ablation.svg.dat" ||
+  fail "the adaptive arm's label: $(grep '^# panel' "$dir/fig/ablation.svg.dat")"
+grep -q "^# panel car-flag success, curve cosil alpha_mode=fixed alpha_fixed=0.3, 1 runs" "$dir/fig/ablation.svg.dat" ||
+  fail "the fixed arm's label: $(grep '^# panel' "$dir/fig/ablation.svg.dat")"
+echo "ok: an ablation's curves are labelled by the keys each configuration uses"
+passed=$((passed + 1))
 expect_refusal "must be a .png or an .svg" "$cosil" plot "$dir/plot" --out "$dir/fig/curves.jpg"
 expect_refusal "--metric = 'speed'" "$cosil" plot "$dir/plot" --out "$dir/fig/x.png" --metric speed
 # Block-Picking (when this build has the Bullet adapter): the pixel path end to end — one tiny COSIL run, its
