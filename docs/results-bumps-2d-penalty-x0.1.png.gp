@@ -9,6 +9,7 @@ set xlabel "environment steps"
 set ylabel "return"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-bumps-2d-penalty-x0.1.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (4 seeds)", \
      "results-bumps-2d-penalty-x0.1.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
@@ -22,6 +23,7 @@ set xlabel "environment steps"
 set ylabel "success rate"
 set key below left horizontal maxcols 2
 set yrange [-0.02:1.02]
+unset logscale y
 plot "results-bumps-2d-penalty-x0.1.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 3 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (4 seeds)", \
      "results-bumps-2d-penalty-x0.1.png.dat" index 4 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \

@@ -9,6 +9,7 @@ set xlabel "environment steps"
 set ylabel "success rate"
 set key below left horizontal maxcols 2
 set yrange [-0.02:1.02]
+unset logscale y
 plot "results-car-flag-alpha-x0.02.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil alpha_mode=adaptive (4 seeds)", \
      "results-car-flag-alpha-x0.02.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
@@ -30,6 +31,7 @@ set xlabel "environment steps"
 set ylabel "alpha"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-car-flag-alpha-x0.02.png.dat" index 7 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 7 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil alpha_mode=adaptive (4 seeds)", \
      "results-car-flag-alpha-x0.02.png.dat" index 8 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \

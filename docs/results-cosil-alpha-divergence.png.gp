@@ -9,6 +9,7 @@ set xlabel "environment steps"
 set ylabel "alpha"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-cosil-alpha-divergence.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)"
 set title "block-picking"
@@ -16,6 +17,7 @@ set xlabel "environment steps"
 set ylabel "divergence D (COSIL)"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-cosil-alpha-divergence.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 1 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)"
 set title "bumps-1d"
@@ -23,6 +25,7 @@ set xlabel "environment steps"
 set ylabel "alpha"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-cosil-alpha-divergence.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 2 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)"
 set title "bumps-1d"
@@ -30,6 +33,7 @@ set xlabel "environment steps"
 set ylabel "divergence D (COSIL)"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-cosil-alpha-divergence.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 3 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)"
 set title "bumps-2d-penalty"
@@ -37,6 +41,7 @@ set xlabel "environment steps"
 set ylabel "alpha"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-cosil-alpha-divergence.png.dat" index 4 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 4 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)"
 set title "bumps-2d-penalty"
@@ -44,6 +49,7 @@ set xlabel "environment steps"
 set ylabel "divergence D (COSIL)"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-cosil-alpha-divergence.png.dat" index 5 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 5 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)"
 set title "car-flag"
@@ -51,6 +57,7 @@ set xlabel "environment steps"
 set ylabel "alpha"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-cosil-alpha-divergence.png.dat" index 6 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 6 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)"
 set title "car-flag"
@@ -58,6 +65,7 @@ set xlabel "environment steps"
 set ylabel "divergence D (COSIL)"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-cosil-alpha-divergence.png.dat" index 7 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 7 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)"
 set title "lunarlander-p"
@@ -65,6 +73,7 @@ set xlabel "environment steps"
 set ylabel "alpha"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-cosil-alpha-divergence.png.dat" index 8 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 8 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)"
 set title "lunarlander-p"
@@ -72,6 +81,7 @@ set xlabel "environment steps"
 set ylabel "divergence D (COSIL)"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-cosil-alpha-divergence.png.dat" index 9 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 9 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)"
 unset multiplot

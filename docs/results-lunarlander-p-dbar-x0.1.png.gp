@@ -9,6 +9,7 @@ set xlabel "environment steps"
 set ylabel "return"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-lunarlander-p-dbar-x0.1.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil target_divergence=0.1 (2 seeds)", \
      "results-lunarlander-p-dbar-x0.1.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
@@ -26,6 +27,7 @@ set xlabel "environment steps"
 set ylabel "divergence D (COSIL)"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-lunarlander-p-dbar-x0.1.png.dat" index 5 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 5 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil target_divergence=0.1 (2 seeds)", \
      "results-lunarlander-p-dbar-x0.1.png.dat" index 6 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
@@ -41,6 +43,7 @@ set xlabel "environment steps"
 set ylabel "alpha"
 set key below left horizontal maxcols 2
 set autoscale y
+unset logscale y
 plot "results-lunarlander-p-dbar-x0.1.png.dat" index 10 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
      '' index 10 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil target_divergence=0.1 (2 seeds)", \
      "results-lunarlander-p-dbar-x0.1.png.dat" index 11 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \

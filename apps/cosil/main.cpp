@@ -378,7 +378,9 @@ int plot(int argc, char** argv) {
           "evaluations matched by index, the last point each seed's final evaluation), one line per configuration\n"
           "(labelled by what differs between them, e.g. the method), one panel per domain and metric; for success\n"
           "and return the state expert's and a uniform-random policy's level (K episodes, default 200) as dashed\n"
-          "lines. A folder is searched for run folders. Needs gnuplot (gnuplot-nox); the\n"
+          "lines. An alpha panel whose curves span more than two decades gets a logarithmic axis (the bands'\n"
+          "lower edge kept a decade below the mean at most). A folder is searched for run folders. Needs gnuplot\n"
+          "(gnuplot-nox); the\n"
           "figure's data (FIGURE.dat) and gnuplot script (FIGURE.gp) are written beside it, e.g. curves.png.dat.\n");
       return 0;
     }

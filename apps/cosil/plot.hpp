@@ -8,6 +8,8 @@
 // run time, and PNG (cairo) and SVG from the same script.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -52,6 +54,21 @@ inline std::string number(double v) {
 }
 }  // namespace detail
 
+/// Whether the positive values of `curves`' means span more than `decades` powers of ten, with none ≤ 0 (a log axis
+/// could not show it).
+inline bool spans_decades(const std::vector<Curve>& curves, double decades) {
+  double lo = 0, hi = 0;
+  bool any = false;
+  for (const auto& c : curves)
+    for (const double v : c.mean) {
+      if (!(v > 0)) return false;
+      lo = any ? std::min(lo, v) : v;
+      hi = any ? std::max(hi, v) : v;
+      any = true;
+    }
+  return any && hi > lo * std::pow(10.0, decades);
+}
+
 /// Draws `groups` (grouped runs, cosil/apps runs.hpp) into `figure` (.png or .svg). `reference(domain)` gives the
 /// expert's and random policy's mean success and return, or nothing. Returns the number of curves drawn.
 inline int write_figure(const std::vector<Group>& groups, const std::vector<Metric>& metrics,
@@ -91,11 +108,25 @@ inline int write_figure(const std::vector<Group>& groups, const std::vector<Metr
          << detail::gnuplot_quoted(m.axis) << "\nset key below left horizontal maxcols 2\n";
       if (m.name == "success") gp << "set yrange [-0.02:1.02]\n";
       else gp << "set autoscale y\n";
+      std::vector<const Group*> drawn;
+      std::vector<Curve> panel;
+      for (const auto& g : groups)
+        if (g.domain == domain) {
+          drawn.push_back(&g);
+          panel.push_back(curve_of(g, m.column));
+        }
+      // α is exp(ℓ_α) > 0 and moves multiplicatively (each update changes ℓ_α by about its learning rate): when a
+      // panel's mean curves span more than two decades (one arm's α grows to 1e4 while another settles at 0.07), a
+      // linear axis flattens all but the largest, so the axis is logarithmic and the band's lower edge, mean − std,
+      // is kept at least a decade below the mean (it can be ≤ 0 when seeds scatter, which a log axis cannot draw)
+      const bool log_axis = m.name == "alpha" && spans_decades(panel, 2);
+      gp << (log_axis ? "set logscale y\n" : "unset logscale y\n");
+      const std::string lower = log_axis ? "($2-$3 > $2/10 ? $2-$3 : $2/10)" : "($2-$3)";
       std::vector<std::string> parts;
       int colour = 0;
-      for (const auto& g : groups) {
-        if (g.domain != domain) continue;
-        const Curve c = curve_of(g, m.column);
+      for (std::size_t i = 0; i < drawn.size(); ++i) {
+        const Group& g = *drawn[i];
+        const Curve& c = panel[i];
         dat << "# panel " << domain << " " << m.name << ", curve " << g.label << ", " << g.runs.size() << " runs\n";
         for (std::size_t k = 0; k < c.steps.size(); ++k)
           dat << detail::number(c.steps[k]) << ' ' << detail::number(c.mean[k]) << ' ' << detail::number(c.std[k]) << ' ' << g.runs.size() << '\n';
@@ -103,7 +134,7 @@ inline int write_figure(const std::vector<Group>& groups, const std::vector<Metr
         const std::string lc = std::string("lc rgb \"") + colours[colour++ % 10] + "\"";
         const std::string name = g.label + " (" + std::to_string(g.runs.size()) + (g.runs.size() == 1 ? " seed)" : " seeds)");
         parts.push_back(detail::gnuplot_quoted(data.filename().string()) + " index " + std::to_string(block) +
-                        " using 1:($2-$3):($2+$3) with filledcurves " + lc + " fs transparent solid 0.18 noborder notitle");
+                        " using 1:" + lower + ":($2+$3) with filledcurves " + lc + " fs transparent solid 0.18 noborder notitle");
         parts.push_back("'' index " + std::to_string(block) + " using 1:2 with lines lw 2 " + lc + " title " + detail::gnuplot_quoted(name));
         ++block;
         ++curves;

@@ -197,6 +197,21 @@ grep -q "^# panel car-flag success, curve cosil alpha_mode=fixed alpha_fixed=0.3
   fail "the fixed arm's label: $(grep '^# panel' "$dir/fig/ablation.svg.dat")"
 echo "ok: an ablation's curves are labelled by the keys each configuration uses"
 passed=$((passed + 1))
+# an alpha panel whose curves span more than two decades is drawn on a log axis, one that does not stays linear
+axes() { awk '/^set ylabel/ { sub(/^set ylabel /, ""); p = $0 } /^(un)?set logscale y/ { printf "%s %s; ", p, $1 }' "$1"; }
+"$cosil" plot "$dir/ablation" --out "$dir/fig/ablation-alpha.svg" --metric alpha,success --no-reference >/dev/null ||
+  fail "cosil plot (alpha)"
+[ "$(axes "$dir/fig/ablation-alpha.svg.gp")" = '"alpha" unset; "success rate" unset; ' ] ||
+  fail "alpha 0.3 against about 1: $(axes "$dir/fig/ablation-alpha.svg.gp")"
+cp -r "$dir/ablation" "$dir/ablation-wide"
+awk -F, -v OFS=, 'NR > 1 { $8 = 2000 + NR } { print }' "$dir/ablation/adaptive/progress.csv" > "$dir/ablation-wide/adaptive/progress.csv"
+"$cosil" plot "$dir/ablation-wide" --out "$dir/fig/wide.svg" --metric alpha,success --no-reference >/dev/null ||
+  fail "cosil plot (alpha over four decades)"
+[ "$(axes "$dir/fig/wide.svg.gp")" = '"alpha" set; "success rate" unset; ' ] ||
+  fail "alpha 0.3 against 2000: $(axes "$dir/fig/wide.svg.gp")"
+grep -qF 'using 1:($2-$3 > $2/10 ? $2-$3 : $2/10)' "$dir/fig/wide.svg.gp" || fail "the log axis's bands are not kept positive"
+echo "ok: an alpha panel spanning more than two decades is drawn on a log axis, its bands kept positive"
+passed=$((passed + 1))
 expect_refusal "must be a .png or an .svg" "$cosil" plot "$dir/plot" --out "$dir/fig/curves.jpg"
 expect_refusal "--metric = 'speed'" "$cosil" plot "$dir/plot" --out "$dir/fig/x.png" --metric speed
 # Block-Picking (when this build has the Bullet adapter): the pixel path end to end — one tiny COSIL run, its
