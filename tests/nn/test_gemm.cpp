@@ -114,7 +114,9 @@ TEST_CASE("gemm in float on cosil's kernel and on Eigen's: every transposition, 
   for (bool eigen : {false, true}) {
     set_eigen_products(eigen);
     INFO((eigen ? "Eigen's kernel" : "cosil's kernel on ") << (eigen ? "" : simd::isa_name(simd::selected_isa<float>())));
-    for (Index m : {Index{1}, Index{3}, Index{17}, Index{37}, Index{133}})
+    // m: rows left to the narrower kernels and the unpacked loop (on AVX-512: 17 = 16 + 1, 24 = 16 + 8 on AVX2's,
+    // 29 = 16 + 8 + 4 + 1, 37 = 32 + 4 + 1, 133 = 128 + 4 + 1), a product of one or three rows alone
+    for (Index m : {Index{1}, Index{3}, Index{17}, Index{24}, Index{29}, Index{37}, Index{133}})
       for (Index n : {Index{1}, Index{7}, Index{40}})
         for (Index k : {Index{5}, Index{260}})
           for (bool ta : {false, true})
@@ -157,16 +159,23 @@ TEST_CASE("gemm in float: two threads (columns or rows of C split) give the one-
   INFO("products on " << (own_kernel ? "cosil's kernel" : "Eigen's kernel"));
   std::mt19937 gen(10);
   set_num_threads(2);
-  // 512 × 40 × 128: split by columns; 2,000 × 3 × 300: few columns, split by rows
-  for (const auto& [m, n, k] : {std::tuple{Index{512}, Index{40}, Index{128}}, std::tuple{Index{2000}, Index{3}, Index{300}}})
-    for (bool ta : {false, true}) {
-      const Matrix<float> A = ta ? random<float>(k, m, gen) : random<float>(m, k, gen), B = random<float>(k, n, gen);
-      Matrix<float> one(m, n), two(m, n);
-      gemm<float>(1.0f, A, ta, B, false, 0.0f, one, 1);
-      gemm<float>(1.0f, A, ta, B, false, 0.0f, two, 2);
-      if (own_kernel) CHECK(one == two);
-      else CHECK(worst(two, reference(A, ta, B, false, 1.0, Matrix<float>(Matrix<float>::Zero(m, n)))) < bound<float>(k));
-    }
+  // 512 × 40 × 128: split by columns; 2,000 × 3 × 300: few columns, split by rows; 1 × 900 × 256 (a Q head),
+  // 45 × 600 × 300 (rows left to the narrower kernels and the unpacked loop) and 2 × 300 × 2,000 (a weight
+  // gradient of a 2-row head, op(B) = Bᵀ): split by columns
+  for (const auto& [m, n, k] : {std::tuple{Index{512}, Index{40}, Index{128}}, std::tuple{Index{2000}, Index{3}, Index{300}},
+                                std::tuple{Index{1}, Index{900}, Index{256}}, std::tuple{Index{45}, Index{600}, Index{300}},
+                                std::tuple{Index{2}, Index{300}, Index{2000}}})
+    for (bool ta : {false, true})
+      for (bool tb : {false, true}) {
+        INFO("m " << m << ", n " << n << ", k " << k << ", ta " << ta << ", tb " << tb);
+        const Matrix<float> A = ta ? random<float>(k, m, gen) : random<float>(m, k, gen);
+        const Matrix<float> B = tb ? random<float>(n, k, gen) : random<float>(k, n, gen);
+        Matrix<float> one(m, n), two(m, n);
+        gemm<float>(1.0f, A, ta, B, tb, 0.0f, one, 1);
+        gemm<float>(1.0f, A, ta, B, tb, 0.0f, two, 2);
+        if (own_kernel) CHECK(one == two);
+        CHECK(worst(two, reference(A, ta, B, tb, 1.0, Matrix<float>(Matrix<float>::Zero(m, n)))) < bound<float>(k));
+      }
   set_num_threads(1);
 }
 
@@ -175,8 +184,8 @@ TEST_CASE("PackedLhs::multiply: op(A)·B on cosil's kernel and on Eigen's", "[nn
   for (bool eigen : {false, true}) {
     set_eigen_products(eigen);
     for (bool trans : {false, true})
-      // 512 × 128 (W_hh of a 128-unit LSTM) times a batch of 32 and of 5 columns; 35 rows: not whole vectors
-      for (const auto& [m, k] : {std::pair{Index{512}, Index{128}}, std::pair{Index{35}, Index{20}}})
+      // 512 × 128 (W_hh of a 128-unit LSTM) times a batch of 32 and of 5 columns; 35 and 45 rows: not whole vectors
+      for (const auto& [m, k] : {std::pair{Index{512}, Index{128}}, std::pair{Index{35}, Index{20}}, std::pair{Index{45}, Index{70}}})
         for (Index n : {Index{32}, Index{5}}) {
           INFO((eigen ? "Eigen's kernel" : "cosil's kernel") << ", op(A) " << (trans ? "Aᵀ" : "A") << ", m " << m << ", n " << n);
           const Matrix<float> A = trans ? random<float>(k, m, gen) : random<float>(m, k, gen), B = random<float>(k, n, gen),

@@ -10,8 +10,10 @@
 // float products run on cosil's own kernel (cosil/nn/gemm_kernels.hpp) for the CPU's widest instruction set,
 // chosen once per process (simd::selected_isa): in a plain Release build on x86-64, whose Eigen kernel is SSE2, it
 // runs AVX-512 or AVX2 code; under -march=native it is compiled for the same vectors as Eigen's and measured
-// 1.25–1.5× faster on the update's products (docs/performance.md). It takes whole vectors of rows; the last m mod 8
-// (or 16) rows of a product, double (the finite-difference tests) and `set_eigen_products(true)` use Eigen's.
+// 1.25–1.5× faster on the update's products (docs/performance.md). It takes whole vectors of rows; the rows an
+// AVX-512 kernel leaves go to the narrower kernels (AVX2's 8 rows, the portable set's), the last few (≤ 3 in a plain
+// build) to an unpacked loop (detail::remainder_gemm); double (the finite-difference tests) and
+// `set_eigen_products(true)` use Eigen's kernel.
 // With set_bf16_products(true) every float product runs on the bf16 kernel instead (cosil/nn/gemm_bf16.hpp).
 #pragma once
 
@@ -119,6 +121,82 @@ void zero(Index m, Index n, S* c, Index ldc) {
   for (Index j = 0; j < n; ++j) std::fill_n(c + j * ldc, m, S(0));
 }
 
+/// Rows left below every vector size of the kernels (at most 3 on a plain build's 4-float vectors) are summed
+/// without packing when there are at most this many; more go to Eigen's kernel.
+inline constexpr Index few_rows_max = 4;
+
+/// x · y over k entries with 16 partial sums in a fixed order (entry p into sum p mod 16, then a fixed tree), so
+/// that the result does not depend on the operands' alignment or on how a product was split over threads.
+template <class S>
+S fixed_order_dot(const S* x, const S* y, Index k) {
+  S part[16] = {};
+  Index p = 0;
+  for (; p + 16 <= k; p += 16)
+    for (int l = 0; l < 16; ++l) part[l] += x[p + l] * y[p + l];
+  S tail = 0;
+  for (; p < k; ++p) tail += x[p] * y[p];
+  for (int w = 8; w >= 1; w /= 2)
+    for (int l = 0; l < w; ++l) part[l] += part[l + w];
+  return part[0] + tail;
+}
+
+/// C(m×n) += alpha·op(A)·op(B) for m ≤ few_rows_max, on the calling thread, without packing op(B) (Eigen's kernel
+/// packs all of it, 256 × 5,120 for a critic's Q head, to make one row): op(A)'s rows are copied contiguous, then
+/// each entry of C is a dot product with a column of op(B) (B as stored) or, for op(B) = Bᵀ, each row of C sums
+/// the rows of op(B) — B's columns — scaled by op(A)'s entries. Every entry is summed in an order fixed by k alone.
+/// Buffers are per thread and only ever grow.
+template <class S>
+void few_rows_gemm(bool ta, bool tb, Index m, Index n, Index k, S alpha, const S* a, Index lda, const S* b, Index ldb,
+                   S* c, Index ldc) {
+  static thread_local std::vector<S> rows, sums;
+  if (rows.size() < static_cast<std::size_t>(m * k)) rows.resize(static_cast<std::size_t>(m * k));
+  for (Index r = 0; r < m; ++r)
+    for (Index p = 0; p < k; ++p) rows[static_cast<std::size_t>(r * k + p)] = ta ? a[r * lda + p] : a[r + p * lda];
+  if (!tb) {
+    for (Index j = 0; j < n; ++j)
+      for (Index r = 0; r < m; ++r) c[r + j * ldc] += alpha * fixed_order_dot(rows.data() + r * k, b + j * ldb, k);
+    return;
+  }
+  if (sums.size() < static_cast<std::size_t>(m * n)) sums.resize(static_cast<std::size_t>(m * n));
+  std::fill_n(sums.begin(), m * n, S(0));
+  for (Index p = 0; p < k; ++p) {
+    const S* row = b + p * ldb;  // op(B)'s row p: B's column p, n values
+    for (Index r = 0; r < m; ++r) {
+      const S w = rows[static_cast<std::size_t>(r * k + p)];
+      S* sum = sums.data() + r * n;
+      for (Index j = 0; j < n; ++j) sum[j] += w * row[j];
+    }
+  }
+  for (Index j = 0; j < n; ++j)
+    for (Index r = 0; r < m; ++r) c[r + j * ldc] += alpha * sums[static_cast<std::size_t>(r * n + j)];
+}
+
+/// C(m×n) = alpha·op(A)·op(B) + beta·C (beta 1: accumulate, 0: written) for the rows that `isa`'s kernel leaves
+/// (fewer than its vector): the whole vectors of the narrower kernels this CPU runs first — an AVX2 kernel for 8
+/// of the 8–15 rows an AVX-512 one leaves, then the portable one — so that a layer of 40 rows (an LSTM's input
+/// gradient over a 32 + 8 input) does not send 8 rows × 5,120 columns to Eigen's SSE2 kernel in a plain build;
+/// then few_rows_gemm for at most few_rows_max rows, Eigen's kernel for more.
+template <class S>
+void remainder_gemm(simd::Isa isa, bool accumulate, bool ta, bool tb, Index m, Index n, Index k, S alpha, const S* a,
+                    Index lda, const S* b, Index ldb, S* c, Index ldc) {
+  int wider = gemm_kernels::vector_size<S>(isa);
+  for (const simd::Isa narrower : {simd::Isa::avx2, simd::Isa::portable}) {
+    const int v = gemm_kernels::vector_size<S>(narrower);
+    if (v >= wider || !simd::runnable<S>(narrower)) continue;
+    wider = v;
+    const Index rows = m - m % v;
+    if (rows == 0) continue;
+    gemm_kernels::multiply<S>(narrower, accumulate, ta, tb, rows, n, k, alpha, a, lda, nullptr, b, ldb, c, ldc);
+    a += ta ? rows * lda : rows;
+    c += rows;
+    m -= rows;
+  }
+  if (m == 0) return;
+  if (!accumulate) zero(m, n, c, ldc);
+  if (m <= few_rows_max) few_rows_gemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, c, ldc);
+  else eigen_gemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, c, ldc);
+}
+
 /// Single-threaded C(m×n) = alpha·op(A)·op(B) + beta·C, beta 1 (accumulate) or 0: on cosil's kernel for the CPU's
 /// widest set (own_products: float, whole vectors of rows; it writes C without reading it when beta is 0), on
 /// Eigen's for the rest (which only accumulates: its rows of C are zeroed first).
@@ -139,6 +217,8 @@ void gemm_dispatch(bool accumulate, bool ta, bool tb, Index m, Index n, Index k,
     a += ta ? whole * lda : whole;
     c += whole;
     m -= whole;
+    remainder_gemm(isa, accumulate, ta, tb, m, n, k, alpha, a, lda, b, ldb, c, ldc);
+    return;
   }
   if (!accumulate) zero(m, n, c, ldc);
   eigen_gemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, c, ldc);
@@ -224,7 +304,7 @@ class PackedLhs {
       return;
     }
     // op(A)'s whole vectors of rows packed for cosil's kernel, the last m mod 8 (or 16) rows kept column-major for
-    // Eigen's kernel, as gemm() splits a product.
+    // the narrower kernels and the unpacked loop, as gemm() splits a product (detail::remainder_gemm).
     packing_ = Packing::own;
     isa_ = simd::selected_isa<S>();
     whole_ = m_ - m_ % gemm_kernels::vector_size<S>(isa_);
@@ -276,11 +356,9 @@ class PackedLhs {
       if (whole_ > 0)
         gemm_kernels::multiply<S>(isa_, beta == S(1), false, false, whole_, n, k_, alpha, nullptr, 0, own_block_.data(), B.data(),
                                   B.outerStride(), C.data(), C.outerStride());
-      if (whole_ < m_) {
-        if (beta == S(0)) detail::zero(m_ - whole_, n, C.data() + whole_, C.outerStride());
-        detail::eigen_gemm(false, false, m_ - whole_, n, k_, alpha, own_block_.data() + whole_ * k_, m_ - whole_, B.data(),
-                           B.outerStride(), C.data() + whole_, C.outerStride());
-      }
+      if (whole_ < m_)
+        detail::remainder_gemm(isa_, beta == S(1), false, false, m_ - whole_, n, k_, alpha, own_block_.data() + whole_ * k_,
+                               m_ - whole_, B.data(), B.outerStride(), C.data() + whole_, C.outerStride());
       return;
     }
     if (beta == S(0)) C.setZero();
