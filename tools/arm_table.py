@@ -7,8 +7,9 @@ An arm is the cells of a sweep folder that differ only in their seed (the cell n
 gives, for the evaluation metric chosen (progress.csv's eval_success or eval_return): the final evaluation, the mean
 over the run's evaluations and the best one, as mean ± sample std over the seeds, then the final value of each seed;
 then alpha at the last evaluation and the batch divergence <D> averaged over the second half of the evaluations, one
-value per seed (the columns COSIL's adaptive temperature is judged by, docs/algorithms.md 2.4). --column names the
-first column (default "arm"). Only finished cells (a summary.json that is not interrupted) count.
+value per seed (the columns COSIL's adaptive temperature is judged by, docs/algorithms.md 2.4; "—" for a method
+without a temperature, DAgger's and PPO's runs). --column names the first column (default "arm"). Only finished
+cells (a summary.json that is not interrupted) count.
 
 `cosil summarize --markdown` gives the final and best figures alone; this adds the per-seed view that a 4-seed sweep
 at a scaled budget needs, since one seed at 0 and three at 1 is not the same result as four at 0.75.
@@ -68,7 +69,9 @@ def main(argv):
         half = rows[len(rows) // 2:]
         arms.setdefault(match.group(1), []).append(dict(
             seed=int(match.group(2)), final=values[-1], mean=statistics.mean(values), best=max(values),
-            alpha=float(rows[-1]["alpha"]), divergence=statistics.mean(float(r["divergence"]) for r in half)))
+            # DAgger and PPO have no temperature: their progress.csv has no alpha / divergence columns
+            alpha=float(rows[-1]["alpha"]) if "alpha" in rows[-1] else None,
+            divergence=statistics.mean(float(r["divergence"]) for r in half) if "divergence" in rows[-1] else None))
     if not arms:
         sys.exit(f"arm_table.py: no finished cell named ARM_seed-N in '{root}'")
     print(f"| {column} | seeds | final {metric} | mean {metric} over the evaluations | best {metric} | "
@@ -77,7 +80,7 @@ def main(argv):
     natural = lambda name: [float(t) if re.fullmatch(r"\d+(\.\d+)?", t) else t for t in re.split(r"-(?=\d)|_", name)]
     for arm, seeds in sorted(arms.items(), key=lambda item: [(isinstance(t, str), t) for t in natural(item[0])]):
         seeds.sort(key=lambda s: s["seed"])
-        per_seed = lambda key, d: ", ".join(f"{s[key]:.{d}f}" for s in seeds)
+        per_seed = lambda key, d: ", ".join("—" if s[key] is None else f"{s[key]:.{d}f}" for s in seeds)
         print(f"| {arm} | {len(seeds)} | {mean_std([s['final'] for s in seeds], digits)} | "
               f"{mean_std([s['mean'] for s in seeds], digits)} | {mean_std([s['best'] for s in seeds], digits)} | "
               f"{per_seed('final', digits)} | {per_seed('alpha', 2)} | {per_seed('divergence', 2)} |")
