@@ -1,0 +1,35 @@
+# cosil plot: redraw with  gnuplot results-minigrid-crossing-x0.1.png.gp
+set terminal pngcairo size 1120,372 font "DejaVu Sans,10" noenhanced
+set output "results-minigrid-crossing-x0.1.png"
+set grid
+set key noenhanced font ",8"
+set multiplot layout 1,2 title "Minigrid-Crossing at 10 % (rho 1): BC (DAgger), COSIL (D-bar 0), ADV-Off; 4 seeds"
+set title "minigrid-crossing"
+set xlabel "environment steps"
+set ylabel "success rate"
+set key below left horizontal maxcols 2
+set yrange [-0.02:1.02]
+unset logscale y
+plot "results-minigrid-crossing-x0.1.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
+     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (4 seeds)", \
+     "results-minigrid-crossing-x0.1.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil (4 seeds)", \
+     "results-minigrid-crossing-x0.1.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#009E73" fs transparent solid 0.18 noborder notitle, \
+     '' index 2 using 1:2 with lines lw 2 lc rgb "#009E73" title "dagger (4 seeds)", \
+     1 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
+     0 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
+set title "minigrid-crossing"
+set xlabel "environment steps"
+set ylabel "return"
+set key below left horizontal maxcols 2
+set autoscale y
+unset logscale y
+plot "results-minigrid-crossing-x0.1.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
+     '' index 3 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (4 seeds)", \
+     "results-minigrid-crossing-x0.1.png.dat" index 4 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 4 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil (4 seeds)", \
+     "results-minigrid-crossing-x0.1.png.dat" index 5 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#009E73" fs transparent solid 0.18 noborder notitle, \
+     '' index 5 using 1:2 with lines lw 2 lc rgb "#009E73" title "dagger (4 seeds)", \
+     1 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
+     0 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
+unset multiplot
