@@ -141,20 +141,26 @@ S fixed_order_dot(const S* x, const S* y, Index k) {
 }
 
 /// C(m×n) += alpha·op(A)·op(B) for m ≤ few_rows_max, on the calling thread, without packing op(B) (Eigen's kernel
-/// packs all of it, 256 × 5,120 for a critic's Q head, to make one row): op(A)'s rows are copied contiguous, then
-/// each entry of C is a dot product with a column of op(B) (B as stored) or, for op(B) = Bᵀ, each row of C sums
-/// the rows of op(B) — B's columns — scaled by op(A)'s entries. Every entry is summed in an order fixed by k alone.
-/// Buffers are per thread and only ever grow.
+/// packs all of it, 256 × 5,120 for a critic's Q head, to make one row): op(A)'s rows, read in place where they are
+/// contiguous (op(A) = Aᵀ) and copied otherwise, then each entry of C is a dot product with a column of op(B) (B as
+/// stored) or, for op(B) = Bᵀ, each row of C sums the rows of op(B) — B's columns — scaled by op(A)'s entries.
+/// Every entry is summed in an order fixed by k alone. Buffers are per thread and only ever grow.
 template <class S>
 void few_rows_gemm(bool ta, bool tb, Index m, Index n, Index k, S alpha, const S* a, Index lda, const S* b, Index ldb,
                    S* c, Index ldc) {
-  static thread_local std::vector<S> rows, sums;
-  if (rows.size() < static_cast<std::size_t>(m * k)) rows.resize(static_cast<std::size_t>(m * k));
-  for (Index r = 0; r < m; ++r)
-    for (Index p = 0; p < k; ++p) rows[static_cast<std::size_t>(r * k + p)] = ta ? a[r * lda + p] : a[r + p * lda];
+  static thread_local std::vector<S> copied, sums;
+  const S* rows = a;  // row r at rows + r · row_stride
+  Index row_stride = lda;
+  if (!ta) {
+    if (copied.size() < static_cast<std::size_t>(m * k)) copied.resize(static_cast<std::size_t>(m * k));
+    for (Index r = 0; r < m; ++r)
+      for (Index p = 0; p < k; ++p) copied[static_cast<std::size_t>(r * k + p)] = a[r + p * lda];
+    rows = copied.data();
+    row_stride = k;
+  }
   if (!tb) {
     for (Index j = 0; j < n; ++j)
-      for (Index r = 0; r < m; ++r) c[r + j * ldc] += alpha * fixed_order_dot(rows.data() + r * k, b + j * ldb, k);
+      for (Index r = 0; r < m; ++r) c[r + j * ldc] += alpha * fixed_order_dot(rows + r * row_stride, b + j * ldb, k);
     return;
   }
   if (sums.size() < static_cast<std::size_t>(m * n)) sums.resize(static_cast<std::size_t>(m * n));
@@ -162,7 +168,7 @@ void few_rows_gemm(bool ta, bool tb, Index m, Index n, Index k, S alpha, const S
   for (Index p = 0; p < k; ++p) {
     const S* row = b + p * ldb;  // op(B)'s row p: B's column p, n values
     for (Index r = 0; r < m; ++r) {
-      const S w = rows[static_cast<std::size_t>(r * k + p)];
+      const S w = rows[r * row_stride + p];
       S* sum = sums.data() + r * n;
       for (Index j = 0; j < n; ++j) sum[j] += w * row[j];
     }
