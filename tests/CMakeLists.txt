@@ -57,7 +57,7 @@ cosil_add_test(test_replay replay/test_episode_replay.cpp)
 cosil_add_test(test_envs envs/test_car_flag.cpp envs/test_minigrid.cpp envs/test_check_env.cpp envs/test_block_picking_view.cpp)
 cosil_add_test(test_learner learner/test_learner.cpp learner/test_update_reference.cpp learner/test_methods.cpp learner/test_policy.cpp
                learner/test_hybrids.cpp learner/test_asymmetric.cpp learner/test_guard.cpp learner/test_resume.cpp
-               learner/test_ppo.cpp learner/test_pixels.cpp learner/test_evaluation.cpp)
+               learner/test_ppo.cpp learner/test_pixels.cpp learner/test_evaluation.cpp learner/test_threads.cpp)
 # The allocation test replaces the global operator new; AddressSanitizer replaces it too, so the test is built
 # only without sanitizers (it runs in the README's test command and in CI's first stage).
 if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")

@@ -38,6 +38,7 @@
 #include "cosil/learner/networks.hpp"
 #include "cosil/memory/memory.hpp"
 #include "cosil/nn/adam.hpp"
+#include "cosil/nn/parallel.hpp"
 #include "cosil/nn/heads.hpp"
 #include "cosil/nn/serialize.hpp"
 #include "cosil/replay/batch.hpp"
@@ -242,15 +243,20 @@ class Learner : public ActorActing<Learner<DivergenceT, ActionSpaceT, MemoryT, S
     const S alpha = static_cast<S>(alpha_);
     double critic_loss = 0;
 
-    // 1. one actor pass over every observation slot
-    actor_.forward(b.layout, prev, obs, actor_ws_);
-    policy_forward(n1, cap, noise);
-    nn::reserve_cols(regulariser_, 1, cap);
-    for (int k = 0; k < n1; ++k) regulariser_(0, k) = regulariser_at(b, k);
-    if constexpr (is_hybrid) imitation_terms(b, n1, n0, cap);
+    // 1. one actor pass over every observation slot, and 2a. the target critic's memory over the same slots: the
+    // two read the batch and nothing of each other, so on two threads they run at once, one per core
+    // (nn::run_concurrently)
+    nn::run_concurrently(
+        [&] {
+          actor_.forward(b.layout, prev, obs, actor_ws_);
+          policy_forward(n1, cap, noise);
+          nn::reserve_cols(regulariser_, 1, cap);
+          for (int k = 0; k < n1; ++k) regulariser_(0, k) = regulariser_at(b, k);
+          if constexpr (is_hybrid) imitation_terms(b, n1, n0, cap);
+        },
+        [&] { target_.forward_history(b.layout, prev, obs, target_ws_); });
 
     // 2. critic target with the target critic at the next observations (columns B … n1 − 1) [D1]
-    target_.forward_history(b.layout, prev, obs, target_ws_);
     next_cols_.resize(static_cast<std::size_t>(n0));
     for (int c = 0; c < n0; ++c) next_cols_[static_cast<std::size_t>(c)] = c + B;
     if constexpr (!discrete) {

@@ -58,6 +58,7 @@
 #include "cosil/learner/networks.hpp"
 #include "cosil/memory/memory.hpp"
 #include "cosil/nn/adam.hpp"
+#include "cosil/nn/parallel.hpp"
 #include "cosil/nn/heads.hpp"
 #include "cosil/nn/serialize.hpp"
 #include "cosil/replay/batch.hpp"
@@ -194,8 +195,10 @@ class PolicyOptimisation : public ActorActing<PolicyOptimisation<ImitationT, Act
     const int n1 = b.observation_slots, n0 = b.transitions, E = b.episodes();
     const auto obs = b.observations.leftCols(n1);
     const auto prev = b.previous_actions.leftCols(n1);
-    // 1. the behaviour policy's log-probabilities and values, GAE, normalisation
-    value_.forward(b.layout, prev, obs, value_ws_);
+    // 1. the behaviour policy's log-probabilities and values, GAE, normalisation (the two passes at once on two
+    // threads, as in minibatch_step)
+    nn::run_concurrently([&] { value_.forward(b.layout, prev, obs, value_ws_); },
+                         [&] { actor_.forward(b.layout, prev, obs, actor_ws_); });
     generalized_advantages<S>(b, value_.output(value_ws_), config_.gamma, config_.gae_lambda, advantages_, returns_);
     nn::reserve_cols(old_values_, 1, n0);
     nn::reserve_cols(old_log_probs_, 1, n0);
@@ -203,7 +206,6 @@ class PolicyOptimisation : public ActorActing<PolicyOptimisation<ImitationT, Act
       const auto v = value_.output(value_ws_);
       for (int c = 0; c < n0; ++c) old_values_(0, c) = v(0, b.now[static_cast<std::size_t>(c)]);
     }
-    actor_.forward(b.layout, prev, obs, actor_ws_);
     {
       const auto out = actor_.output(actor_ws_);
       for (int c = 0; c < n0; ++c)
@@ -366,8 +368,9 @@ class PolicyOptimisation : public ActorActing<PolicyOptimisation<ImitationT, Act
     const int n1 = mb.observation_slots, n = mb.transitions;
     const auto obs = mb.observations.leftCols(n1);
     const auto prev = mb.previous_actions.leftCols(n1);
-    actor_.forward(mb.layout, prev, obs, actor_ws_);
-    value_.forward(mb.layout, prev, obs, value_ws_);
+    // the actor and the value network share nothing: on two threads their passes run at once (nn::run_concurrently)
+    nn::run_concurrently([&] { actor_.forward(mb.layout, prev, obs, actor_ws_); },
+                         [&] { value_.forward(mb.layout, prev, obs, value_ws_); });
     nn::reserve_cols(actor_ws_.d_out, actor_.outputs(), n1);
     nn::reserve_cols(value_ws_.d_out, 1, n1);
     actor_ws_.d_out.leftCols(n1).setZero();
@@ -401,16 +404,19 @@ class PolicyOptimisation : public ActorActing<PolicyOptimisation<ImitationT, Act
     }
     nn::zero_grad(actor_params_);
     nn::zero_grad(value_params_);
-    if constexpr (imitates) {
-      nn::zero_grad(auxiliary_params_);
-      // the auxiliary head's d_aux gradient joins the main head's at their shared input (§2.11)
-      actor_.backward(mb.layout, prev, obs, actor_ws_, [&](const nn::ConstRef<S>& x, nn::MutRef<S>& dx) {
-        auxiliary_.backward(x, auxiliary_ws_, auxiliary_d_out_.leftCols(n1), &dx, true, /*accumulate_input=*/true);
-      });
-    } else {
-      actor_.backward(mb.layout, prev, obs, actor_ws_);
-    }
-    value_.backward(mb.layout, prev, obs, value_ws_);
+    if constexpr (imitates) nn::zero_grad(auxiliary_params_);
+    nn::run_concurrently(
+        [&] {
+          if constexpr (imitates) {
+            // the auxiliary head's d_aux gradient joins the main head's at their shared input (§2.11)
+            actor_.backward(mb.layout, prev, obs, actor_ws_, [&](const nn::ConstRef<S>& x, nn::MutRef<S>& dx) {
+              auxiliary_.backward(x, auxiliary_ws_, auxiliary_d_out_.leftCols(n1), &dx, true, /*accumulate_input=*/true);
+            });
+          } else {
+            actor_.backward(mb.layout, prev, obs, actor_ws_);
+          }
+        },
+        [&] { value_.backward(mb.layout, prev, obs, value_ws_); });
     double norm2 = 0;
     for (const auto* list : {&actor_params_, &auxiliary_params_, &value_params_})
       for (const auto& ref : *list) norm2 += ref.parameter->grad.template cast<double>().squaredNorm();

@@ -29,6 +29,7 @@
 #include "cosil/learner/networks.hpp"
 #include "cosil/memory/memory.hpp"
 #include "cosil/nn/adam.hpp"
+#include "cosil/nn/parallel.hpp"
 #include "cosil/nn/serialize.hpp"
 #include "cosil/replay/batch.hpp"
 
@@ -121,23 +122,25 @@ class Td3 : public ActorActing<Td3<ActionSpaceT, MemoryT, S>, ActionSpaceT, S> {
     const auto prev = b.previous_actions.leftCols(n1);
     const S inv_n = S(1) / static_cast<S>(n0);
 
-    // 1.–2. target with the target actor (smoothed) and the target critic at the next observations
-    actor_target_.forward(b.layout, prev, obs, target_actor_ws_);
-    nn::reserve_cols(actions_, action_dim, cap);
-    {
-      const auto out = actor_target_.output(target_actor_ws_);
-      const S sigma = static_cast<S>(config_.target_noise), clip = static_cast<S>(config_.target_noise_clip);
-      for (int c = 0; c < n0; ++c)
-        for (int j = 0; j < action_dim; ++j) {
-          const int k = c + B;
-          const S z = noise != nullptr ? (*noise)(j, k) : static_cast<S>(rng_.normal());
-          const S eps = std::clamp(sigma * z, -clip, clip);
-          actions_(j, c) = std::clamp(std::tanh(out(j, k)) + eps, S(-1), S(1));
-        }
-    }
+    // 1.–2. target with the target actor (smoothed) and the target critic at the next observations; the two
+    // memories read the batch and nothing of each other, so on two threads they run at once (nn::run_concurrently)
+    nn::run_concurrently(
+        [&] {
+          actor_target_.forward(b.layout, prev, obs, target_actor_ws_);
+          nn::reserve_cols(actions_, action_dim, cap);
+          const auto out = actor_target_.output(target_actor_ws_);
+          const S sigma = static_cast<S>(config_.target_noise), clip = static_cast<S>(config_.target_noise_clip);
+          for (int c = 0; c < n0; ++c)
+            for (int j = 0; j < action_dim; ++j) {
+              const int k = c + B;
+              const S z = noise != nullptr ? (*noise)(j, k) : static_cast<S>(rng_.normal());
+              const S eps = std::clamp(sigma * z, -clip, clip);
+              actions_(j, c) = std::clamp(std::tanh(out(j, k)) + eps, S(-1), S(1));
+            }
+        },
+        [&] { critic_target_.forward_history(b.layout, prev, obs, target_ws_); });
     next_cols_.resize(static_cast<std::size_t>(n0));
     for (int c = 0; c < n0; ++c) next_cols_[static_cast<std::size_t>(c)] = c + B;
-    critic_target_.forward_history(b.layout, prev, obs, target_ws_);
     critic_target_.forward_heads(obs, next_cols_, &actions_, target_ws_, &b.states);
     nn::reserve_cols(y_, 1, cap);
     {

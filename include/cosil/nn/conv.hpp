@@ -381,7 +381,7 @@ class Conv2d {
   /// The number of threads sharing the samples (each takes a contiguous range), and their workspaces.
   int work_parts(ConvWorkspace<S>& ws, Index n) const {
     const double madds = static_cast<double>(n) * output_.size() * weight_.value.cols();
-    const int parts = madds < parallel_gemm_min_madds ? 1 : static_cast<int>(std::min<Index>(num_threads(), n));
+    const int parts = madds < parallel_gemm_min_madds ? 1 : static_cast<int>(std::min<Index>(available_threads(), n));
     if (ws.parts.size() < static_cast<std::size_t>(parts)) ws.parts.resize(static_cast<std::size_t>(parts));
     return std::max(parts, 1);
   }

@@ -258,7 +258,7 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
   const S* b = B.data();
   S* c = C.data();
   const Index lda = A.outerStride(), ldb = B.outerStride(), ldc = C.outerStride();
-  int parts = threads == 0 ? num_threads() : threads;
+  int parts = threads == 0 ? available_threads() : threads;
   if (static_cast<double>(m) * n * k < parallel_gemm_min_madds) parts = 1;
   if (parts > 1 && n >= 2 * parts) {
     // Split the columns of C (and of op(B)); each part writes its own columns, so no synchronisation.

@@ -55,7 +55,7 @@ namespace detail {
 /// Runs f(r0, r1) for each thread's rank range of the layout, in parallel.
 template <class F>
 void for_each_sequence_group(const nn::PackedLayout& layout, std::vector<int>& bounds, F&& f) {
-  nn::partition_by_length(layout, num_threads(), bounds);
+  nn::partition_by_length(layout, available_threads(), bounds);
   const int parts = static_cast<int>(bounds.size()) - 1;
   auto task = [&](int p) { f(bounds[static_cast<std::size_t>(p)], bounds[static_cast<std::size_t>(p) + 1]); };
   thread_pool().run(parts, task);

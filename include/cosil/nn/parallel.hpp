@@ -13,6 +13,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <exception>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -30,6 +31,11 @@ class ThreadPool {
 
   int threads() const { return static_cast<int>(workers_.size()) + 1; }
 
+  /// Whether the calling thread is running one of the pool's tasks (always, on a worker). Work started from
+  /// inside a task runs on that thread alone: run() is not reentrant, so a nested run() executes its tasks one
+  /// after another on the caller, and available_threads() is 1 there.
+  static bool inside_task() { return inside_task_flag(); }
+
   void resize(int threads) {
     require(threads >= 1 && threads <= 256, "threads", threads, "must be in [1, 256]");
     if (threads == this->threads() && !workers_.empty()) return;
@@ -42,10 +48,12 @@ class ThreadPool {
   }
 
   /// Runs f(task) for task = 0 … n_tasks-1, task k on thread k (the caller runs task 0); returns when all are
-  /// done. n_tasks must not exceed threads(). Not reentrant: a task must not call run() again.
+  /// done. n_tasks must not exceed threads(). Called from inside a task, it runs the tasks one after another on
+  /// that thread (the pool has no idle thread to give). Tasks other than 0 must not throw (nn::run_concurrently
+  /// carries a worker's exception back).
   template <class F>
   void run(int n_tasks, F& f) {
-    if (n_tasks <= 1 || workers_.empty()) {
+    if (n_tasks <= 1 || workers_.empty() || inside_task()) {
       for (int k = 0; k < n_tasks; ++k) f(k);
       return;
     }
@@ -61,11 +69,32 @@ class ThreadPool {
       ticket_.store((next << 16) | static_cast<std::uint64_t>(n_tasks), std::memory_order_release);
     }
     wake_.notify_all();
-    f(0);
+    std::exception_ptr error;  // the workers hold f: an exception of task 0 waits for them before it leaves
+    {
+      const TaskScope scope;
+      try {
+        f(0);
+      } catch (...) {
+        error = std::current_exception();
+      }
+    }
     while (pending_.load(std::memory_order_acquire) != 0) spin_pause();
+    if (error) std::rethrow_exception(error);
   }
 
  private:
+  static bool& inside_task_flag() {
+    static thread_local bool flag = false;
+    return flag;
+  }
+  /// Marks the caller as inside a task while it runs its share (task 0), also when that share throws.
+  struct TaskScope {
+    TaskScope() { inside_task_flag() = true; }
+    ~TaskScope() { inside_task_flag() = false; }
+    TaskScope(const TaskScope&) = delete;
+    TaskScope& operator=(const TaskScope&) = delete;
+  };
+
   static void spin_pause() {
 #if defined(__x86_64__) || defined(__i386__)
     __builtin_ia32_pause();
@@ -75,6 +104,7 @@ class ThreadPool {
   }
 
   void worker_loop(int index, std::uint64_t seen) {
+    inside_task_flag() = true;  // a worker only ever runs tasks
     for (;;) {
       // Spin for a while (tasks come in quick succession inside a time loop), then sleep.
       int spins = 0;
@@ -124,6 +154,8 @@ inline ThreadPool& thread_pool() {
 }
 inline void set_num_threads(int threads) { thread_pool().resize(threads); }
 inline int num_threads() { return thread_pool().threads(); }
+/// The threads a product or loop may split over from here: num_threads(), or 1 inside a pool task.
+inline int available_threads() { return ThreadPool::inside_task() ? 1 : num_threads(); }
 
 /// Splits [0, n) into `parts` contiguous ranges; range k is [split_begin(n, parts, k), split_begin(n, parts, k+1)).
 inline long split_begin(long n, int parts, int k) { return n * k / parts; }
@@ -136,9 +168,39 @@ inline constexpr double parallel_min_elements = 262144;
 /// thread count, so results stay reproducible.
 template <class F>
 void parallel_ranges(long n, double elements, F&& f) {
-  const int parts = elements < parallel_min_elements || n < 2 ? 1 : static_cast<int>(std::min<long>(num_threads(), n));
+  const int parts = elements < parallel_min_elements || n < 2 ? 1 : static_cast<int>(std::min<long>(available_threads(), n));
   auto task = [&](int p) { f(split_begin(n, parts, p), split_begin(n, parts, p + 1)); };
   thread_pool().run(parts, task);
+}
+
+/// Runs two independent passes of an update at once, `first` on the calling thread and `second` on the pool's
+/// worker, each on its one thread (the products and loops inside them do not split again), when exactly two
+/// threads are available; otherwise first() then second(), each splitting its work over the threads as usual.
+/// Why only at two: one pass per core keeps each pass's operands in that core's cache, where splitting every
+/// product over both cores makes each half read what the other core wrote (docs/performance.md, "Independent
+/// passes"); with more threads two passes would leave the others idle. The passes must not write anything the
+/// other reads. Results are the same either way — every split the engine makes keeps each value's order of
+/// operations — except Conv2d's weight gradients, summed per thread (so a backward pass of an image encoder run
+/// here rounds as on one thread). An exception in either pass is rethrown here after both have finished.
+template <class F0, class F1>
+void run_concurrently(F0&& first, F1&& second) {
+  if (available_threads() != 2) {
+    first();
+    second();
+    return;
+  }
+  std::exception_ptr error[2];
+  auto task = [&](int k) {
+    try {
+      if (k == 0) first();
+      else second();
+    } catch (...) {
+      error[k] = std::current_exception();
+    }
+  };
+  thread_pool().run(2, task);
+  for (const auto& e : error)
+    if (e) std::rethrow_exception(e);
 }
 
 }  // namespace cosil::nn

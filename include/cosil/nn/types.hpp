@@ -12,6 +12,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstddef>
 #include <new>
 #include <string>
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "cosil/core/error.hpp"
+#include "cosil/nn/parallel.hpp"
 
 namespace cosil::nn {
 
@@ -112,14 +114,22 @@ void require_shape(const M& m, Index rows, Index cols, const char* what) {
 /// sum (rows × 1) += Σ_j G[:, j], the bias gradient of a layer whose output gradient is G. Swept column by column,
 /// four at a time — contiguous reads, one vectorised add per column — because `G.rowwise().sum()` walks each packet
 /// of rows across all columns, G's column stride apart (measured 4–6 % of a Car-Flag update, docs/performance.md).
+/// Large sums (an LSTM's 512 × 5,120 gate gradient) split their rows over the threads in blocks of 16 (a cache
+/// line of floats, so no two threads write one line); each row is summed in the same order on any split, so the
+/// result does not depend on the thread count.
 template <class S>
 void add_row_sums(const ConstRef<S>& G, MutRef<S> sum) {
   require_shape(sum, G.rows(), 1, "row sums");
-  auto total = sum.col(0);
-  const Index n = G.cols();
-  Index j = 0;
-  for (; j + 4 <= n; j += 4) total += (G.col(j) + G.col(j + 1)) + (G.col(j + 2) + G.col(j + 3));
-  for (; j < n; ++j) total += G.col(j);
+  constexpr Index block = 16;
+  const Index m = G.rows(), n = G.cols();
+  parallel_ranges((m + block - 1) / block, static_cast<double>(G.size()), [&](Index b0, Index b1) {
+    const Index r0 = b0 * block, rows = std::min(b1 * block, m) - r0;
+    auto total = sum.col(0).segment(r0, rows);
+    const auto g = G.middleRows(r0, rows);
+    Index j = 0;
+    for (; j + 4 <= n; j += 4) total += (g.col(j) + g.col(j + 1)) + (g.col(j + 2) + g.col(j + 3));
+    for (; j < n; ++j) total += g.col(j);
+  });
 }
 
 /// Allocates on 64-byte boundaries (a cache line, an AVX-512 vector): the kernels' packed operands, whose vector
