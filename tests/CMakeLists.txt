@@ -51,7 +51,7 @@ cosil_add_compile_fail_test(cf_cosil_without_expert compile_fail/cosil_without_e
 cosil_add_compile_fail_test(cf_dagger_on_plain_env compile_fail/dagger_on_plain_env.cpp "satisfaction of [^ ]*Expert<|does not satisfy [^ ]*Expert")
 
 cosil_add_test(test_nn nn/test_fixtures.cpp nn/test_gradcheck.cpp nn/test_serialize.cpp nn/test_packed.cpp nn/test_gemm.cpp
-                      nn/test_lstm_cell.cpp nn/test_gemm_bf16.cpp)
+                      nn/test_lstm_cell.cpp nn/test_gemm_bf16.cpp nn/test_parallel.cpp)
 
 cosil_add_test(test_replay replay/test_episode_replay.cpp)
 cosil_add_test(test_envs envs/test_car_flag.cpp envs/test_minigrid.cpp envs/test_check_env.cpp envs/test_block_picking_view.cpp)

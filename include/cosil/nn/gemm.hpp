@@ -272,7 +272,7 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
     // Few columns (a recurrent step): split the rows of C (and of op(A)) instead, at multiples of 16 rows (whole
     // vectors of every kernel, so each row is computed as on one thread).
     auto part = [&](int p) {
-      const Index i0 = split_begin(m / 16, parts, p) * 16, i1 = p + 1 == parts ? m : split_begin(m / 16, parts, p + 1) * 16;
+      const Index i0 = block_split_begin(m, 16, parts, p), i1 = block_split_begin(m, 16, parts, p + 1);
       const S* ai = trans_a ? a + i0 * lda : a + i0;
       detail::gemm_dispatch(accumulate, trans_a, trans_b, i1 - i0, n, k, alpha, ai, lda, b, ldb, c + i0, ldc);
     };

@@ -160,16 +160,27 @@ inline int available_threads() { return ThreadPool::inside_task() ? 1 : num_thre
 /// Splits [0, n) into `parts` contiguous ranges; range k is [split_begin(n, parts, k), split_begin(n, parts, k+1)).
 inline long split_begin(long n, int parts, int k) { return n * k / parts; }
 
+/// The same split at multiples of `block` (the last range also takes the n % block rest): range k is
+/// [block_split_begin(n, block, parts, k), block_split_begin(n, block, parts, k+1)). Rows split in whole 16-row
+/// blocks are whole vectors of every kernel, so each row is computed as on one thread and no two threads write
+/// into one cache line.
+inline long block_split_begin(long n, long block, int parts, int k) {
+  return k >= parts ? n : split_begin(n / block, parts, k) * block;
+}
+
 /// Element-wise passes over fewer values than this run on the calling thread (a fork costs a few µs).
 inline constexpr double parallel_min_elements = 262144;
 
 /// f(begin, end) over [0, n) in contiguous ranges, one per thread, when the pass touches at least
-/// parallel_min_elements values (`elements`); otherwise f(0, n) on the caller. The split depends only on n and the
-/// thread count, so results stay reproducible.
+/// parallel_min_elements values (`elements`); otherwise f(0, n) on the caller. With `block` > 1 the ranges start
+/// at multiples of it (block_split_begin). The split depends only on n and the thread count, so results stay
+/// reproducible.
 template <class F>
-void parallel_ranges(long n, double elements, F&& f) {
-  const int parts = elements < parallel_min_elements || n < 2 ? 1 : static_cast<int>(std::min<long>(available_threads(), n));
-  auto task = [&](int p) { f(split_begin(n, parts, p), split_begin(n, parts, p + 1)); };
+void parallel_ranges(long n, double elements, F&& f, long block = 1) {
+  const long blocks = n / block;
+  const int parts =
+      elements < parallel_min_elements || blocks < 2 ? 1 : static_cast<int>(std::min<long>(available_threads(), blocks));
+  auto task = [&](int p) { f(block_split_begin(n, block, parts, p), block_split_begin(n, block, parts, p + 1)); };
   thread_pool().run(parts, task);
 }
 
@@ -189,18 +200,22 @@ void run_concurrently(F0&& first, F1&& second) {
     second();
     return;
   }
-  std::exception_ptr error[2];
+  // run() rethrows the caller's exception (task 0) once the worker is done; a worker's task must not throw, so
+  // second()'s is caught on the worker and rethrown here (if both throw, first()'s is the one that leaves).
+  std::exception_ptr second_error;
   auto task = [&](int k) {
+    if (k == 0) {
+      first();
+      return;
+    }
     try {
-      if (k == 0) first();
-      else second();
+      second();
     } catch (...) {
-      error[k] = std::current_exception();
+      second_error = std::current_exception();
     }
   };
   thread_pool().run(2, task);
-  for (const auto& e : error)
-    if (e) std::rethrow_exception(e);
+  if (second_error) std::rethrow_exception(second_error);
 }
 
 }  // namespace cosil::nn

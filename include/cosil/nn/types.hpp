@@ -120,16 +120,15 @@ void require_shape(const M& m, Index rows, Index cols, const char* what) {
 template <class S>
 void add_row_sums(const ConstRef<S>& G, MutRef<S> sum) {
   require_shape(sum, G.rows(), 1, "row sums");
-  constexpr Index block = 16;
-  const Index m = G.rows(), n = G.cols();
-  parallel_ranges((m + block - 1) / block, static_cast<double>(G.size()), [&](Index b0, Index b1) {
-    const Index r0 = b0 * block, rows = std::min(b1 * block, m) - r0;
+  const Index n = G.cols();
+  parallel_ranges(G.rows(), static_cast<double>(G.size()), [&](Index r0, Index r1) {
+    const Index rows = r1 - r0;
     auto total = sum.col(0).segment(r0, rows);
     const auto g = G.middleRows(r0, rows);
     Index j = 0;
     for (; j + 4 <= n; j += 4) total += (g.col(j) + g.col(j + 1)) + (g.col(j + 2) + g.col(j + 3));
     for (; j < n; ++j) total += g.col(j);
-  });
+  }, /*block=*/16);
 }
 
 /// Allocates on 64-byte boundaries (a cache line, an AVX-512 vector): the kernels' packed operands, whose vector
