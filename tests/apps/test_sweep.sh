@@ -172,7 +172,7 @@ expect_refusal "bad.toml:2: a byte 195: sweep files are ASCII" $'[grid]\nseed = 
 declare -A cells=([main-car-flag]=32 [main-bumps-1d]=28 [main-bumps-2d]=28 [main-lunarlander-p]=32 [main-lunarlander-v]=32
                   [main-minigrid-memory]=28 [minigrid-crossing]=12 [car-flag-alpha]=28 [car-flag-dbar]=28
                   [bumps-2d-penalty]=12 [on-policy-car-flag]=8 [on-policy-minigrid-memory]=8 [main-block-picking]=32
-                  [block-picking-short]=8 [precision-car-flag]=8 [precision-lunarlander-p]=8
+                  [block-picking-short]=12 [precision-car-flag]=8 [precision-lunarlander-p]=8
                   [divergence-form-car-flag]=8 [divergence-form-lunarlander-p]=8 [minigrid-memory-dbar]=14 [lunarlander-p-dbar]=10
                   [block-picking-dbar]=10)
 for f in "$experiments"/*.toml; do
