@@ -1,9 +1,9 @@
 # cosil plot: redraw with  gnuplot results-block-picking-short.png.gp
-set terminal pngcairo size 1120,358 font "DejaVu Sans,10" noenhanced
+set terminal pngcairo size 1120,372 font "DejaVu Sans,10" noenhanced
 set output "results-block-picking-short.png"
 set grid
 set key noenhanced font ",8"
-set multiplot layout 1,2
+set multiplot layout 1,2 title "Block-Picking at 2.5 % (rho 0.2, B 16): COSIL, ADV-Off, SAC, 4 seeds"
 set title "block-picking"
 set xlabel "environment steps"
 set ylabel "success rate"
@@ -11,9 +11,11 @@ set key below left horizontal maxcols 2
 set yrange [-0.02:1.02]
 unset logscale y
 plot "results-block-picking-short.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
-     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)", \
+     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (4 seeds)", \
      "results-block-picking-short.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
-     '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "sac (4 seeds)", \
+     '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil (4 seeds)", \
+     "results-block-picking-short.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#009E73" fs transparent solid 0.18 noborder notitle, \
+     '' index 2 using 1:2 with lines lw 2 lc rgb "#009E73" title "sac (4 seeds)", \
      1 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
      0 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
 set title "block-picking"
@@ -22,10 +24,12 @@ set ylabel "return"
 set key below left horizontal maxcols 2
 set autoscale y
 unset logscale y
-plot "results-block-picking-short.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
-     '' index 2 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)", \
-     "results-block-picking-short.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
-     '' index 3 using 1:2 with lines lw 2 lc rgb "#D55E00" title "sac (4 seeds)", \
+plot "results-block-picking-short.png.dat" index 3 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
+     '' index 3 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (4 seeds)", \
+     "results-block-picking-short.png.dat" index 4 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 4 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil (4 seeds)", \
+     "results-block-picking-short.png.dat" index 5 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#009E73" fs transparent solid 0.18 noborder notitle, \
+     '' index 5 using 1:2 with lines lw 2 lc rgb "#009E73" title "sac (4 seeds)", \
      1 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
      0 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
 unset multiplot
