@@ -32,7 +32,9 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   const std::string products = opt.choice("products", {"cosil", "eigen"});
   const std::string cell = opt.choice("cell", {"fused", "eigen"});
   const std::string precision = opt.choice("precision", {"fp32", "bf16"});
+  const std::string split = opt.choice("split", {"balanced", "even"});
   nn::set_num_threads(threads);
+  nn::set_balanced_splits(split == "balanced");        // shares by the threads' measured speeds (cosil/nn/parallel.hpp)
   nn::set_bf16_products(precision == "bf16");          // bf16 operands, fp32 sums (cosil/nn/gemm_bf16.hpp)
   nn::set_implicit_convolutions(conv == "implicit");  // the convolutions' products (cosil/nn/conv_kernels.hpp)
   nn::set_eigen_products(products == "eigen");         // the other products (cosil/nn/gemm.hpp)
@@ -98,13 +100,15 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
       .field("memory", Memory::name).field("threads", threads).field("T", T).field("B", B).field("lengths", lengths)
       .field("conv", conv)
       .field("conv_isa", conv == "implicit" ? nn::simd::isa_name(nn::simd::selected_isa<float>()) : "eigen-gebp")
-      .field("products", products).field("precision", precision)
+      .field("products", products).field("precision", precision).field("split", split)
       .field("products_isa", precision == "bf16" ? "avx512-bf16" : products == "cosil" ? nn::simd::isa_name(nn::simd::selected_isa<float>()) : "build flags")
       .field("cell", std::string(Memory::name) != "lstm" ? "none" : cell == "fused" && nn::lstm_cell::fused<float>(128) ? "fused" : "eigen")
       .field("mean_valid_length", valid / iters).field("warmup", warmup).field("iters", iters)
       .field("ms_per_update", 1e3 * med).field("ms_min", 1e3 * *std::min_element(times.begin(), times.end()))
       .field("ms_max", 1e3 * *std::max_element(times.begin(), times.end())).field("gemm_flops_per_update", flops)
-      .field("gemm_gflops_per_s", flops / med / 1e9).field("other_load", other_load(c0, c1, wall))
+      .field("gemm_gflops_per_s", flops / med / 1e9)
+      .field("thread1_speed", threads < 2 ? 1.0 : nn::split_balance(nn::SplitKind::products).speed(1) / nn::split_balance(nn::SplitKind::products).speed(0))
+      .field("other_load", other_load(c0, c1, wall))
       .field("build_flags", COSIL_BUILD_FLAGS);
   std::printf("%s\n", j.str().c_str());
   return 0;
@@ -134,7 +138,7 @@ int dispatch(const Options& opt) {
 int update_main(int argc, char** argv) {
   const Options opt(argc, argv, 2,
                     {{"case", "car-flag"}, {"method", "cosil"}, {"memory", "lstm"}, {"lengths", "full"}, {"threads", "1"},
-                     {"batch", "32"}, {"T", "case"}, {"conv", "implicit"}, {"products", "cosil"}, {"cell", "fused"}, {"precision", "fp32"}, {"warmup", "3"}, {"iters", "20"}, {"seed", "0"}});
+                     {"batch", "32"}, {"T", "case"}, {"conv", "implicit"}, {"products", "cosil"}, {"cell", "fused"}, {"precision", "fp32"}, {"split", "balanced"}, {"warmup", "3"}, {"iters", "20"}, {"seed", "0"}});
   if (opt.help()) {
     std::printf("cosil-bench update: one full update of a method of the method table (--method %s; cosil and sac vs\n"
                 "torch_cosil_update.py, td3 and dagger vs bench/torch_method_update.py)\n%s",

@@ -212,3 +212,45 @@ TEST_CASE("PackedLhs::multiply: op(A)·B on cosil's kernel and on Eigen's", "[nn
   }
   set_eigen_products(false);
 }
+
+TEST_CASE("gemm in float: the product is the same bit for bit wherever C is split (a speed-balanced split may fall anywhere)", "[nn][gemm]") {
+  // gemm() shares the columns of C (or, for few columns, its rows in 16-row blocks) by the threads' measured speeds
+  // (nn::SplitBalance), so the split point varies from run to run: every one of them must give the unsplit result.
+  // Each part is computed here as gemm() computes it, a product of the part alone on one thread. Eigen's kernel
+  // does not have the property (its blocking follows the part's shape), so gemm() splits evenly there
+  // (split_independent_products), which is checked too.
+  REQUIRE(split_independent_products<float>() == own_products<float>());
+  CHECK_FALSE(split_independent_products<double>());
+  std::mt19937 gen(12);
+  for (bool bf16 : {false, true}) {
+    if (bf16 && !bf16::available()) continue;
+    set_bf16_products(bf16);
+    for (const auto& [m, n, k] : {std::tuple{Index{77}, Index{23}, Index{130}}, std::tuple{Index{2}, Index{17}, Index{300}}})
+      for (bool ta : {false, true})
+        for (bool tb : {false, true}) {
+          INFO((bf16 ? "bf16" : "fp32") << " products, m " << m << ", n " << n << ", k " << k << ", ta " << ta << ", tb " << tb);
+          const Matrix<float> A = ta ? random<float>(k, m, gen) : random<float>(m, k, gen);
+          const Matrix<float> B = tb ? random<float>(n, k, gen) : random<float>(k, n, gen);
+          const Matrix<float> C0 = random<float>(m, n, gen);
+          Matrix<float> whole = C0;
+          gemm<float>(1.5f, A, ta, B, tb, 1.0f, whole, 1);
+          for (Index j = 1; j < n; ++j) {  // columns [0, j) and [j, n)
+            Matrix<float> parts = C0;
+            const Matrix<float> B0 = tb ? Matrix<float>(B.topRows(j)) : Matrix<float>(B.leftCols(j));
+            const Matrix<float> B1 = tb ? Matrix<float>(B.bottomRows(n - j)) : Matrix<float>(B.rightCols(n - j));
+            gemm<float>(1.5f, A, ta, B0, tb, 1.0f, parts.leftCols(j), 1);
+            gemm<float>(1.5f, A, ta, B1, tb, 1.0f, parts.rightCols(n - j), 1);
+            CHECK(parts == whole);
+          }
+          for (Index i = 16; i < m; i += 16) {  // rows [0, i) and [i, m)
+            Matrix<float> parts = C0;
+            const Matrix<float> A0 = ta ? Matrix<float>(A.leftCols(i)) : Matrix<float>(A.topRows(i));
+            const Matrix<float> A1 = ta ? Matrix<float>(A.rightCols(m - i)) : Matrix<float>(A.bottomRows(m - i));
+            gemm<float>(1.5f, A0, ta, B, tb, 1.0f, parts.topRows(i), 1);
+            gemm<float>(1.5f, A1, ta, B, tb, 1.0f, parts.bottomRows(m - i), 1);
+            CHECK(parts == whole);
+          }
+        }
+  }
+  set_bf16_products(false);
+}

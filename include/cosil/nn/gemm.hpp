@@ -61,6 +61,15 @@ bool own_products() {
   return std::is_same_v<S, float> && !eigen_products();
 }
 
+/// Whether a product's entries are the same wherever gemm() splits C (cosil's float and bf16 kernels sum every
+/// entry in one fixed order; Eigen's chooses its blocking from the part's shape): only then may the split follow
+/// the threads' measured speeds (nn::SplitBalance), which vary from run to run.
+template <class S>
+bool split_independent_products() {
+  if constexpr (std::is_same_v<S, float>) return own_products<S>() || bf16_products();
+  return false;
+}
+
 namespace detail {
 
 /// Eigen's level-3 blocking with buffers owned here (grow-only), so the kernel never allocates.
@@ -261,22 +270,19 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
   int parts = threads == 0 ? available_threads() : threads;
   if (static_cast<double>(m) * n * k < parallel_gemm_min_madds) parts = 1;
   if (parts > 1 && n >= 2 * parts) {
-    // Split the columns of C (and of op(B)); each part writes its own columns, so no synchronisation.
-    auto part = [&](int p) {
-      const Index j0 = split_begin(n, parts, p), j1 = split_begin(n, parts, p + 1);
+    // Split the columns of C (and of op(B)), by the threads' speeds where the kernel allows; each part writes its
+    // own columns, so no synchronisation.
+    run_split(SplitKind::products, n, 1, parts, [&](Index j0, Index j1) {
       const S* bj = trans_b ? b + j0 : b + j0 * ldb;
       detail::gemm_dispatch(accumulate, trans_a, trans_b, m, j1 - j0, k, alpha, a, lda, bj, ldb, c + j0 * ldc, ldc);
-    };
-    thread_pool().run(parts, part);
+    }, split_independent_products<S>());
   } else if (parts > 1 && m >= 16 * parts) {
     // Few columns (a recurrent step): split the rows of C (and of op(A)) instead, at multiples of 16 rows (whole
     // vectors of every kernel, so each row is computed as on one thread).
-    auto part = [&](int p) {
-      const Index i0 = block_split_begin(m, 16, parts, p), i1 = block_split_begin(m, 16, parts, p + 1);
+    run_split(SplitKind::products, m, 16, parts, [&](Index i0, Index i1) {
       const S* ai = trans_a ? a + i0 * lda : a + i0;
       detail::gemm_dispatch(accumulate, trans_a, trans_b, i1 - i0, n, k, alpha, ai, lda, b, ldb, c + i0, ldc);
-    };
-    thread_pool().run(parts, part);
+    }, split_independent_products<S>());
   } else {
     detail::gemm_dispatch(accumulate, trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, c, ldc);
   }

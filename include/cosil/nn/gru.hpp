@@ -41,7 +41,7 @@ class Gru : public RecurrentParameters<S, 3> {
     gemm<S>(S(1), weight_ih_.value, false, X, false, S(0), G);
     G.colwise() += bias_ih_.value.col(0);
     ws.recurrent.pack(weight_hh_.value, false);
-    detail::for_each_sequence_group(layout, ws.bounds, [&](int r0, int r1) {
+    detail::for_each_sequence_group<S>(layout, ws.bounds, [&](int r0, int r1) {
       for (int t = 0; t < layout.steps(); ++t) {
         const int r_end = std::min(r1, layout.batch_size(t));
         if (r_end <= r0) break;
@@ -76,7 +76,7 @@ class Gru : public RecurrentParameters<S, 3> {
     require_shape(dH, H, n, "GRU output gradient");
     ws.dh_carry.leftCols(layout.sequences()).setZero();
     ws.recurrent.pack(weight_hh_.value, true);
-    detail::for_each_sequence_group(layout, ws.bounds, [&](int r0, int r1) {
+    detail::for_each_sequence_group<S>(layout, ws.bounds, [&](int r0, int r1) {
       for (int t = layout.steps() - 1; t >= 0; --t) {
         const int r_end = std::min(r1, layout.batch_size(t));
         if (r_end <= r0) continue;

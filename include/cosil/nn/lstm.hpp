@@ -12,6 +12,7 @@
 // synchronisation between steps.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -52,13 +53,23 @@ struct RecurrentState {
 };
 
 namespace detail {
-/// Runs f(r0, r1) for each thread's rank range of the layout, in parallel.
-template <class F>
+/// Runs f(r0, r1) for each thread's rank range of the layout, in parallel, the ranges' total lengths in
+/// proportion to the threads' speeds on time loops (SplitBalance) where a step's products do not depend on
+/// which sequences share them (split_independent_products); even otherwise and while balanced_splits() is off.
+template <class S, class F>
 void for_each_sequence_group(const nn::PackedLayout& layout, std::vector<int>& bounds, F&& f) {
-  nn::partition_by_length(layout, available_threads(), bounds);
+  const int threads = std::min(available_threads(), layout.sequences());
+  std::array<double, SplitBalance::max_threads + 1> shares{};
+  const bool balanced = threads > 1 && balanced_splits() && split_independent_products<S>();
+  if (balanced) SplitState::balance(SplitKind::time_loops).cumulative(threads, shares.data());
+  nn::partition_by_length(layout, threads, bounds, balanced ? shares.data() : nullptr);
   const int parts = static_cast<int>(bounds.size()) - 1;
-  auto task = [&](int p) { f(bounds[static_cast<std::size_t>(p)], bounds[static_cast<std::size_t>(p) + 1]); };
-  thread_pool().run(parts, task);
+  std::array<double, SplitBalance::max_threads> units{};  // each range's total length: its work
+  for (int p = 0; p < parts; ++p)
+    for (int r = bounds[static_cast<std::size_t>(p)]; r < bounds[static_cast<std::size_t>(p) + 1]; ++r)
+      units[static_cast<std::size_t>(p)] += layout.sorted_length(r);
+  run_balanced(SplitKind::time_loops, parts, units.data(),
+               [&](int p) { f(bounds[static_cast<std::size_t>(p)], bounds[static_cast<std::size_t>(p) + 1]); }, balanced);
 }
 }  // namespace detail
 
@@ -160,7 +171,7 @@ class Lstm : public RecurrentParameters<S, 4> {
     else G.colwise() += bias_ih_.value.col(0) + bias_hh_.value.col(0);
     ws.recurrent.pack(weight_hh_.value, false);
     const simd::Isa isa = simd::selected_isa<S>();
-    detail::for_each_sequence_group(layout, ws.bounds, [&](int r0, int r1) {
+    detail::for_each_sequence_group<S>(layout, ws.bounds, [&](int r0, int r1) {
       for (int t = 0; t < layout.steps(); ++t) {
         const int r_end = std::min(r1, layout.batch_size(t));
         if (r_end <= r0) break;
@@ -212,7 +223,7 @@ class Lstm : public RecurrentParameters<S, 4> {
     ws.recurrent.pack(weight_hh_.value, true);
     const bool fused = lstm_cell::fused<S>(H);
     const simd::Isa isa = simd::selected_isa<S>();
-    detail::for_each_sequence_group(layout, ws.bounds, [&](int r0, int r1) {
+    detail::for_each_sequence_group<S>(layout, ws.bounds, [&](int r0, int r1) {
       for (int t = layout.steps() - 1; t >= 0; --t) {
         const int r_end = std::min(r1, layout.batch_size(t));
         if (r_end <= r0) continue;

@@ -80,8 +80,11 @@ namespace cosil::nn {
 
 /// Splits the sorted sequences into `parts` contiguous rank ranges of about equal total length: the
 /// recurrences of different sequences are independent, so each thread runs the whole time loop for its
-/// range with no synchronisation between steps. `bounds` gets parts + 1 entries.
-inline void partition_by_length(const PackedLayout& layout, int parts, std::vector<int>& bounds) {
+/// range with no synchronisation between steps. `bounds` gets parts + 1 entries. With `shares` (parts + 1
+/// cumulative fractions, 0 … 1: SplitBalance::cumulative) range k ends where the total length first reaches
+/// shares[k + 1] of the whole, so a faster thread gets more of it.
+inline void partition_by_length(const PackedLayout& layout, int parts, std::vector<int>& bounds,
+                                const double* shares = nullptr) {
   const int b = layout.sequences();
   parts = std::max(1, std::min(parts, b));
   bounds.assign(static_cast<std::size_t>(parts) + 1, b);
@@ -89,9 +92,12 @@ inline void partition_by_length(const PackedLayout& layout, int parts, std::vect
   const long total = layout.total();
   long cumulative = 0;
   int k = 1;
+  auto reached = [&](int k) {
+    return shares ? static_cast<double>(cumulative) >= shares[k] * static_cast<double>(total) : cumulative * parts >= total * k;
+  };
   for (int r = 0; r < b && k < parts; ++r) {
     cumulative += layout.sorted_length(r);
-    while (k < parts && cumulative * parts >= total * k) bounds[static_cast<std::size_t>(k++)] = r + 1;
+    while (k < parts && reached(k)) bounds[static_cast<std::size_t>(k++)] = r + 1;
   }
 }
 

@@ -5,12 +5,18 @@
 // briefly between tasks (the per-step products of a recurrent layer are ~50 µs) and then sleeps.
 //
 // The number of threads is a process setting, like torch.set_num_threads: `cosil::nn::set_num_threads(n)`.
-// With the same number of threads, results are bitwise reproducible (the split of work does not depend on
-// timing).
+// Results are bitwise reproducible: every split the engine makes leaves each value's operations and their order
+// as they are on one thread, so where the split falls does not change a result. That lets the products, the time
+// loops and the element-wise passes share their work by the threads' measured speeds (SplitBalance below): the
+// cores of a VM or of a hybrid CPU are not equally fast, and an even split waits for the slowest. The one split
+// whose result depends on where it falls, Conv2d's per-thread weight-gradient sums, stays even.
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <atomic>
+#include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdint>
 #include <exception>
@@ -152,7 +158,92 @@ inline ThreadPool& thread_pool() {
   static ThreadPool pool(1);
   return pool;
 }
-inline void set_num_threads(int threads) { thread_pool().resize(threads); }
+
+/// The relative speeds of the pool's threads on one kind of split work, learnt from the time each thread's share
+/// took, so that the next split gives each thread work in proportion to its speed. Why: on this project's 2-vCPU
+/// VM one vCPU runs the update 1.27x slower than the other at the same FMA peak (docs/performance.md, "Unequal
+/// cores"); an even split waits for it, a split by speed does not. Hybrid CPUs (performance and efficiency cores)
+/// are the same case. The estimate of thread k is an exponential average (weight 1/16) of its rate — units of
+/// work per second — relative to the mean rate of the threads in the same split, so products of different shapes
+/// can feed one estimate; a split whose shares took less than a few microseconds teaches nothing and is ignored.
+/// Only the thread that calls the pool uses it (run() is not reentrant), so it needs no synchronisation.
+class SplitBalance {
+ public:
+  static constexpr int max_threads = 256;
+  SplitBalance() { reset(); }
+  void reset() { speed_.fill(1.0); }
+  double speed(int k) const { return speed_[static_cast<std::size_t>(k)]; }
+
+  /// Speeds within this factor of each other count as equal: the split stays even. Why: the estimates wander by
+  /// a few per cent around equal speeds, and an even split is then better than one that follows the noise — it
+  /// also keeps the forward and backward passes' shares of a time loop on the same thread (measured: on equal
+  /// cores, following the noise cost 1–3 %, docs/performance.md, "Splits by measured speed").
+  static constexpr double equal_within = 1.10;
+
+  /// cumulative[0 … parts]: where thread k's share begins, as a fraction of the work (0 and 1 at the ends).
+  void cumulative(int parts, double* cumulative) const {
+    const auto [slowest, fastest] = std::minmax_element(speed_.begin(), speed_.begin() + parts);
+    const bool even = *fastest < equal_within * *slowest;
+    double total = 0;
+    for (int k = 0; k < parts; ++k) total += even ? 1.0 : speed_[static_cast<std::size_t>(k)];
+    double sum = 0;
+    cumulative[0] = 0;
+    for (int k = 0; k < parts; ++k) {
+      sum += even ? 1.0 : speed_[static_cast<std::size_t>(k)];
+      cumulative[k + 1] = sum / total;
+    }
+    cumulative[parts] = 1;
+  }
+
+  /// Learns from one split: thread k did units[k] of work in seconds[k].
+  void observe(int parts, const double* units, const double* seconds) {
+    constexpr double min_seconds = 4e-6, weight = 1.0 / 16;
+    double mean = 0;
+    for (int k = 0; k < parts; ++k) {
+      if (!(units[k] > 0) || !(seconds[k] >= min_seconds)) return;
+      mean += units[k] / seconds[k];
+    }
+    mean /= parts;
+    for (int k = 0; k < parts; ++k) {
+      const double relative = std::clamp(units[k] / seconds[k] / mean, 0.2, 5.0);
+      auto& s = speed_[static_cast<std::size_t>(k)];
+      s += weight * (relative - s);
+    }
+  }
+
+ private:
+  std::array<double, max_threads> speed_{};
+};
+
+/// The kinds of split work, each with its own estimate (a product's rate and a memory-bound pass's can differ
+/// between the cores by different factors).
+enum class SplitKind { products, time_loops, element_wise };
+
+/// The process's split state: whether splits are balanced, and one SplitBalance per kind of work. (A struct, not
+/// a nn::detail namespace: types.hpp, which includes this header, names cosil::detail unqualified.)
+struct SplitState {
+  static std::atomic<bool>& balanced() {
+    static std::atomic<bool> on{true};
+    return on;
+  }
+  static SplitBalance& balance(SplitKind kind) {
+    static std::array<SplitBalance, 3> balances;
+    return balances[static_cast<std::size_t>(kind)];
+  }
+};
+
+/// Whether splits follow the threads' measured speeds (the default) or share the work evenly, as before
+/// session 20 — a benchmark's way to compare the two in one build. Results are the same either way.
+inline void set_balanced_splits(bool on) { SplitState::balanced().store(on, std::memory_order_relaxed); }
+inline bool balanced_splits() { return SplitState::balanced().load(std::memory_order_relaxed); }
+/// The speed estimate of one kind of split work (read-only use: tests, benchmarks).
+inline const SplitBalance& split_balance(SplitKind kind) { return SplitState::balance(kind); }
+
+inline void set_num_threads(int threads) {
+  if (threads != thread_pool().threads())
+    for (SplitKind kind : {SplitKind::products, SplitKind::time_loops, SplitKind::element_wise}) SplitState::balance(kind).reset();
+  thread_pool().resize(threads);
+}
 inline int num_threads() { return thread_pool().threads(); }
 /// The threads a product or loop may split over from here: num_threads(), or 1 inside a pool task.
 inline int available_threads() { return ThreadPool::inside_task() ? 1 : num_threads(); }
@@ -168,20 +259,74 @@ inline long block_split_begin(long n, long block, int parts, int k) {
   return k >= parts ? n : split_begin(n / block, parts, k) * block;
 }
 
+/// Splits [0, n) into `parts` ranges at multiples of `block` by the threads' speeds on `kind` of work: bounds[0]
+/// = 0, bounds[parts] = n, each range at least one block (n ≥ parts · block), the last also taking the n % block
+/// rest. Even (block_split_begin) when balanced_splits() is off or `balance` is false (work whose result would
+/// depend on where the split falls, which must then not depend on timing).
+inline void balanced_split(SplitKind kind, long n, long block, int parts, long* bounds, bool balance = true) {
+  if (!balance || !balanced_splits() || parts <= 1) {
+    for (int k = 0; k <= parts; ++k) bounds[k] = block_split_begin(n, block, parts, k);
+    return;
+  }
+  std::array<double, SplitBalance::max_threads + 1> cumulative{};
+  SplitState::balance(kind).cumulative(parts, cumulative.data());
+  const long blocks = n / block;
+  bounds[0] = 0;
+  for (int k = 1; k < parts; ++k) {
+    const long b = std::lround(cumulative[static_cast<std::size_t>(k)] * static_cast<double>(blocks));
+    bounds[k] = std::clamp(b, bounds[k - 1] / block + 1, blocks - (parts - k)) * block;
+  }
+  bounds[parts] = n;
+}
+
+/// Runs task(p) for p = 0 … parts-1, task p on thread p, timing each; feeds SplitBalance `kind` with units[p] (the
+/// work task p was given) when balanced_splits() is on. A task must not throw unless it is task 0 (ThreadPool::run).
+template <class F>
+void run_balanced(SplitKind kind, int parts, const double* units, F&& task, bool balance = true) {
+  if (parts <= 1 || !balance || !balanced_splits()) {
+    thread_pool().run(parts, task);
+    return;
+  }
+  std::array<double, SplitBalance::max_threads> seconds{};
+  auto timed = [&](int p) {
+    const auto start = std::chrono::steady_clock::now();
+    task(p);
+    seconds[static_cast<std::size_t>(p)] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  thread_pool().run(parts, timed);
+  if (ThreadPool::inside_task() || parts > thread_pool().threads()) return;  // ran one after another: no speeds seen
+  SplitState::balance(kind).observe(parts, units, seconds.data());
+}
+
+/// f(begin, end) for the ranges of a balanced_split of [0, n), each on its own thread, timed for the balance
+/// (`balance` false: an even split, untimed).
+template <class F>
+void run_split(SplitKind kind, long n, long block, int parts, F&& f, bool balance = true) {
+  std::array<long, SplitBalance::max_threads + 1> bounds{};
+  std::array<double, SplitBalance::max_threads> units{};
+  balanced_split(kind, n, block, parts, bounds.data(), balance);
+  for (int p = 0; p < parts; ++p) units[static_cast<std::size_t>(p)] = static_cast<double>(bounds[p + 1] - bounds[p]);
+  run_balanced(kind, parts, units.data(), [&](int p) { f(bounds[static_cast<std::size_t>(p)], bounds[static_cast<std::size_t>(p) + 1]); },
+               balance);
+}
+
 /// Element-wise passes over fewer values than this run on the calling thread (a fork costs a few µs).
 inline constexpr double parallel_min_elements = 262144;
 
 /// f(begin, end) over [0, n) in contiguous ranges, one per thread, when the pass touches at least
 /// parallel_min_elements values (`elements`); otherwise f(0, n) on the caller. With `block` > 1 the ranges start
-/// at multiples of it (block_split_begin). The split depends only on n and the thread count, so results stay
-/// reproducible.
+/// at multiples of it. The ranges follow the threads' speeds (run_split); f must compute each index the same way
+/// whatever range it falls in, so results do not depend on the split.
 template <class F>
 void parallel_ranges(long n, double elements, F&& f, long block = 1) {
   const long blocks = n / block;
   const int parts =
       elements < parallel_min_elements || blocks < 2 ? 1 : static_cast<int>(std::min<long>(available_threads(), blocks));
-  auto task = [&](int p) { f(block_split_begin(n, block, parts, p), block_split_begin(n, block, parts, p + 1)); };
-  thread_pool().run(parts, task);
+  if (parts == 1) {
+    f(0L, n);
+    return;
+  }
+  run_split(SplitKind::element_wise, n, block, parts, f);
 }
 
 /// Runs two independent passes of an update at once, `first` on the calling thread and `second` on the pool's
