@@ -161,8 +161,8 @@ inline ThreadPool& thread_pool() {
 
 /// The relative speeds of the pool's threads on one kind of split work, learnt from the time each thread's share
 /// took, so that the next split gives each thread work in proportion to its speed. Why: on this project's 2-vCPU
-/// VM one vCPU runs the update 1.27x slower than the other at the same FMA peak (docs/performance.md, "Unequal
-/// cores"); an even split waits for it, a split by speed does not. Hybrid CPUs (performance and efficiency cores)
+/// VM one vCPU ran the update 1.27x slower than the other for an hour, at an FMA peak only 6 % lower
+/// (docs/performance.md, "Splits by measured speed"); an even split waits for it, a split by speed does not. Hybrid CPUs (performance and efficiency cores)
 /// are the same case. The estimate of thread k is an exponential average (weight 1/16) of its rate — units of
 /// work per second — relative to the mean rate of the threads in the same split, so products of different shapes
 /// can feed one estimate; a split whose shares took less than a few microseconds teaches nothing and is ignored.
