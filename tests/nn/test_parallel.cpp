@@ -247,16 +247,22 @@ TEST_CASE("run_split and parallel_ranges follow the balance and teach it; every 
   for (int v : visits) CHECK(v == 1);
   CHECK(first_end == 3277);  // four fifths (3,276.8) to the faster thread
 
-  // Timed for real: thread 1 spins three times as long per unit, so its estimate falls well below thread 0's.
-  set_num_threads(1);
-  set_num_threads(2);
-  for (int i = 0; i < 40; ++i)
-    run_split(SplitKind::products, 64, 1, 2, [&](long b, long e) {
-      const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(b == 0 ? 2 : 6) * (e - b);
-      while (std::chrono::steady_clock::now() < until) {
-      }
-    });
-  CHECK(split_balance(SplitKind::products).speed(1) < 0.85 * split_balance(SplitKind::products).speed(0));
+  // Timed for real: thread 1 spins three times as long per unit, so its estimate falls well below thread 0's
+  // (≈ 1/3). A busy machine can preempt either thread mid-spin and blur the timing, so up to five tries, each
+  // from a fresh estimate; one clear result shows the timing reaches the balance.
+  double ratio = 1;
+  for (int attempt = 0; attempt < 5 && !(ratio < 0.85); ++attempt) {
+    set_num_threads(1);  // a new thread count forgets the speeds
+    set_num_threads(2);
+    for (int i = 0; i < 40; ++i)
+      run_split(SplitKind::products, 64, 1, 2, [&](long b, long e) {
+        const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(b == 0 ? 2 : 6) * (e - b);
+        while (std::chrono::steady_clock::now() < until) {
+        }
+      });
+    ratio = split_balance(SplitKind::products).speed(1) / split_balance(SplitKind::products).speed(0);
+  }
+  CHECK(ratio < 0.85);
 }
 
 namespace {
