@@ -59,15 +59,17 @@ namespace detail {
 template <class S, class F>
 void for_each_sequence_group(const nn::PackedLayout& layout, std::vector<int>& bounds, F&& f) {
   const int threads = std::min(available_threads(), layout.sequences());
-  std::array<double, SplitBalance::max_threads + 1> shares{};
+  std::array<double, SplitBalance::max_threads + 1> shares;  // written by cumulative() where read
   const bool balanced = threads > 1 && balanced_splits() && split_independent_products<S>();
   if (balanced) SplitState::balance(SplitKind::time_loops).cumulative(threads, shares.data());
   nn::partition_by_length(layout, threads, bounds, balanced ? shares.data() : nullptr);
   const int parts = static_cast<int>(bounds.size()) - 1;
-  std::array<double, SplitBalance::max_threads> units{};  // each range's total length: its work
-  for (int p = 0; p < parts; ++p)
+  std::array<double, SplitBalance::max_threads> units;  // each range's total length: its work
+  for (int p = 0; p < parts; ++p) {
+    units[static_cast<std::size_t>(p)] = 0;
     for (int r = bounds[static_cast<std::size_t>(p)]; r < bounds[static_cast<std::size_t>(p) + 1]; ++r)
       units[static_cast<std::size_t>(p)] += layout.sorted_length(r);
+  }
   run_balanced(SplitKind::time_loops, parts, units.data(),
                [&](int p) { f(bounds[static_cast<std::size_t>(p)], bounds[static_cast<std::size_t>(p) + 1]); }, balanced);
 }

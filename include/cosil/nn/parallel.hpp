@@ -268,7 +268,7 @@ inline void balanced_split(SplitKind kind, long n, long block, int parts, long* 
     for (int k = 0; k <= parts; ++k) bounds[k] = block_split_begin(n, block, parts, k);
     return;
   }
-  std::array<double, SplitBalance::max_threads + 1> cumulative{};
+  std::array<double, SplitBalance::max_threads + 1> cumulative;  // not zeroed: cumulative() writes [0, parts]
   SplitState::balance(kind).cumulative(parts, cumulative.data());
   const long blocks = n / block;
   bounds[0] = 0;
@@ -287,7 +287,8 @@ void run_balanced(SplitKind kind, int parts, const double* units, F&& task, bool
     thread_pool().run(parts, task);
     return;
   }
-  std::array<double, SplitBalance::max_threads> seconds{};
+  // Not zeroed (2 KB per split on the update's path): every task writes its own entry, and only [0, parts) is read.
+  std::array<double, SplitBalance::max_threads> seconds;
   auto timed = [&](int p) {
     const auto start = std::chrono::steady_clock::now();
     task(p);
@@ -302,8 +303,8 @@ void run_balanced(SplitKind kind, int parts, const double* units, F&& task, bool
 /// (`balance` false: an even split, untimed).
 template <class F>
 void run_split(SplitKind kind, long n, long block, int parts, F&& f, bool balance = true) {
-  std::array<long, SplitBalance::max_threads + 1> bounds{};
-  std::array<double, SplitBalance::max_threads> units{};
+  std::array<long, SplitBalance::max_threads + 1> bounds;  // not zeroed: written for [0, parts] before use
+  std::array<double, SplitBalance::max_threads> units;
   balanced_split(kind, n, block, parts, bounds.data(), balance);
   for (int p = 0; p < parts; ++p) units[static_cast<std::size_t>(p)] = static_cast<double>(bounds[p + 1] - bounds[p]);
   run_balanced(kind, parts, units.data(), [&](int p) { f(bounds[static_cast<std::size_t>(p)], bounds[static_cast<std::size_t>(p) + 1]); },
