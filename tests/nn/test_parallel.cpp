@@ -82,6 +82,37 @@ TEST_CASE("parallel_ranges: every index once, split only when the pass is large,
   CHECK(calls.load() == 1);
 }
 
+TEST_CASE("ThreadPool::run: more tasks than threads all run, once each; the extra ones on the caller", "[nn][parallel]") {
+  const Threads threads(2);
+  REQUIRE(thread_pool().threads() == 2);
+  for (const int n : {1, 2, 3, 7}) {
+    std::vector<std::atomic<int>> runs(static_cast<std::size_t>(n));
+    std::vector<std::thread::id> where(static_cast<std::size_t>(n));
+    auto task = [&](int k) {
+      ++runs[static_cast<std::size_t>(k)];
+      where[static_cast<std::size_t>(k)] = std::this_thread::get_id();
+    };
+    thread_pool().run(n, task);
+    for (int k = 0; k < n; ++k) {
+      INFO("tasks " << n << ", task " << k);
+      CHECK(runs[static_cast<std::size_t>(k)].load() == 1);
+      if (k == 0 || k >= 2) CHECK(where[static_cast<std::size_t>(k)] == std::this_thread::get_id());
+      else CHECK(where[static_cast<std::size_t>(k)] != std::this_thread::get_id());
+    }
+  }
+  // An exception of an extra task reaches the caller after the worker's task has finished.
+  std::atomic<bool> worker_done{false};
+  auto throwing = [&](int k) {
+    if (k == 1) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      worker_done = true;
+    }
+    if (k == 2) throw std::runtime_error("task 2");
+  };
+  CHECK_THROWS_WITH(thread_pool().run(3, throwing), "task 2");
+  CHECK(worker_done.load());
+}
+
 TEST_CASE("run_concurrently on two threads: one pass per thread, neither split again", "[nn][parallel]") {
   const Threads threads(2);
   std::thread::id first_id, second_id;

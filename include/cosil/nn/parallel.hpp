@@ -54,32 +54,34 @@ class ThreadPool {
   }
 
   /// Runs f(task) for task = 0 … n_tasks-1, task k on thread k (the caller runs task 0); returns when all are
-  /// done. n_tasks must not exceed threads(). Called from inside a task, it runs the tasks one after another on
-  /// that thread (the pool has no idle thread to give). Tasks other than 0 must not throw (nn::run_concurrently
-  /// carries a worker's exception back).
+  /// done. The splits ask for at most threads() tasks; any beyond that run on the caller after task 0 (never
+  /// dropped), so that a caller that asks for more gets every task done, only later. Called from inside a task,
+  /// it runs the tasks one after another on that thread (the pool has no idle thread to give). Only tasks the
+  /// caller runs (0 and those beyond threads()) may throw (nn::run_concurrently carries a worker's exception back).
   template <class F>
   void run(int n_tasks, F& f) {
     if (n_tasks <= 1 || workers_.empty() || inside_task()) {
       for (int k = 0; k < n_tasks; ++k) f(k);
       return;
     }
-    if (n_tasks > threads()) n_tasks = threads();
+    const int spread = std::min(n_tasks, threads());  // tasks 0 … spread-1 one per thread
     task_ = [](void* ctx, int k) { (*static_cast<F*>(ctx))(k); };
     context_ = &f;
-    pending_.store(n_tasks - 1, std::memory_order_relaxed);
+    pending_.store(spread - 1, std::memory_order_relaxed);
     {
       // The ticket carries the generation and the task count together, so a worker that was not needed in one
       // generation can never pair the next generation's count with the old generation.
       std::lock_guard<std::mutex> lock(mutex_);
       const std::uint64_t next = (ticket_.load(std::memory_order_relaxed) >> 16) + 1;
-      ticket_.store((next << 16) | static_cast<std::uint64_t>(n_tasks), std::memory_order_release);
+      ticket_.store((next << 16) | static_cast<std::uint64_t>(spread), std::memory_order_release);
     }
     wake_.notify_all();
-    std::exception_ptr error;  // the workers hold f: an exception of task 0 waits for them before it leaves
+    std::exception_ptr error;  // the workers hold f: an exception of the caller's tasks waits for them before it leaves
     {
       const TaskScope scope;
       try {
         f(0);
+        for (int k = spread; k < n_tasks; ++k) f(k);
       } catch (...) {
         error = std::current_exception();
       }
