@@ -11,6 +11,12 @@
 #                                        COSIL_BENCH=build/release/bench/cosil-bench times the plain Release build
 #   bench/run_side_by_side.sh advisor    ADV-Off against BC+SAC (the same update without the auxiliary head), six
 #                                        alternations of 20 updates each, Bumps-1D and Car-Flag, full length, 1 thread
+#   bench/run_side_by_side.sh before-after
+#                                        the first table's cases (sequence, update) on two builds alternated — the
+#                                        one of COSIL_BENCH_BEFORE (a cosil-bench of an older commit), then
+#                                        COSIL_BENCH — each pair beside PyTorch; then `cosil-bench train` of both
+#                                        builds on Car-Flag, Minigrid-Memory and Bumps-1D at the paper's rho (1),
+#                                        1 and 2 threads. Lines carry "build": "before" | "after"
 cd "$(dirname "$0")/.."
 B=${COSIL_BENCH:-./build/bench/bench/cosil-bench}
 T=${TORCH_BENCH:-../shared/bench}
@@ -64,6 +70,34 @@ products() {  # cosil/nn/gemm_kernels.hpp against Eigen's GEBP kernel, alternate
     /usr/bin/python3 $T/torch_cosil_update.py --case $case --lengths $len --threads $th --warmup 3 --iters 10 --json
   done; done; done; done
 }
+before_after() {  # issue #15's before/after: every case of the first table on two builds, alternated
+  local A=${COSIL_BENCH_BEFORE:?set COSIL_BENCH_BEFORE to an older build of cosil-bench}
+  tag() { sed "s/^{/{\"build\": \"$1\", /"; }
+  $A peak --threads 1 | tag before; $A peak --threads 2 | tag before
+  for mem in lstm gru; do for len in full mix; do for th in 1 2; do
+    $A sequence --memory $mem --lengths $len --threads $th --warmup 3 --iters 10 | tag before
+    $B sequence --memory $mem --lengths $len --threads $th --warmup 3 --iters 10 | tag after
+    /usr/bin/python3 $T/torch_sequence_model.py --memory $mem --lengths $len --threads $th --warmup 3 --iters 10
+  done; done; done
+  for spec in "car-flag cosil lstm" "minigrid-memory cosil lstm" "bumps-1d cosil lstm" "lunarlander-p cosil lstm" \
+              "car-flag sac lstm" "car-flag cosil gru"; do
+    set -- $spec
+    for len in full mix; do for th in 1 2; do
+      [ "$2/$3" != cosil/lstm ] && [ $len = mix ] && continue  # the first table has the SAC and GRU rows at full length only
+      $A update --case $1 --method $2 --memory $3 --lengths $len --threads $th --warmup 3 --iters 10 | tag before
+      $B update --case $1 --method $2 --memory $3 --lengths $len --threads $th --warmup 3 --iters 10 | tag after
+      /usr/bin/python3 $T/torch_cosil_update.py --case $1 --method $2 --memory $3 --lengths $len --threads $th --warmup 3 --iters 10 --json
+    done; done
+  done
+  for spec in "car-flag 1200" "minigrid-memory 1000" "bumps-1d 1000"; do
+    set -- $spec
+    for th in 1 2; do
+      $A train --domain $1 --method cosil --env-steps $2 --updates-per-step 1 --threads $th | tag before
+      $B train --domain $1 --method cosil --env-steps $2 --updates-per-step 1 --threads $th | tag after
+    done
+  done
+}
+if [ "${1:-all}" = before-after ]; then before_after; exit 0; fi
 if [ "${1:-all}" = products ]; then products; exit 0; fi
 if [ "${1:-all}" = pixels ]; then pixels; exit 0; fi
 if [ "${1:-all}" = advisor ]; then advisor; exit 0; fi
