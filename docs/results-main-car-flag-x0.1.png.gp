@@ -1,9 +1,9 @@
 # cosil plot: redraw with  gnuplot results-main-car-flag-x0.1.png.gp
-set terminal pngcairo size 1680,358 font "DejaVu Sans,10" noenhanced
+set terminal pngcairo size 1120,358 font "DejaVu Sans,10" noenhanced
 set output "results-main-car-flag-x0.1.png"
 set grid
 set key noenhanced font ",8"
-set multiplot layout 1,3 title "Car-Flag at 10 % of the paper's budget (16,080 steps, rho 1): COSIL, 4 seeds"
+set multiplot layout 1,2 title "Car-Flag at 10 % of the paper's budget (16,080 steps, rho 1): COSIL and ADV-Off"
 set title "car-flag"
 set xlabel "environment steps"
 set ylabel "success rate"
@@ -11,7 +11,9 @@ set key below left horizontal maxcols 2
 set yrange [-0.02:1.02]
 unset logscale y
 plot "results-main-car-flag-x0.1.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
-     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)", \
+     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (2 seeds)", \
+     "results-main-car-flag-x0.1.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil (4 seeds)", \
      0.42 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
      0.115 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
 set title "car-flag"
@@ -20,14 +22,8 @@ set ylabel "alpha"
 set key below left horizontal maxcols 2
 set autoscale y
 set logscale y
-plot "results-main-car-flag-x0.1.png.dat" index 1 using 1:($2-$3 > $2/10 ? $2-$3 : $2/10):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
-     '' index 1 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)"
-set title "car-flag"
-set xlabel "environment steps"
-set ylabel "divergence D (COSIL)"
-set key below left horizontal maxcols 2
-set autoscale y
-unset logscale y
-plot "results-main-car-flag-x0.1.png.dat" index 2 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
-     '' index 2 using 1:2 with lines lw 2 lc rgb "#0072B2" title "cosil (4 seeds)"
+plot "results-main-car-flag-x0.1.png.dat" index 2 using 1:($2-$3 > $2/10 ? $2-$3 : $2/10):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
+     '' index 2 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (2 seeds)", \
+     "results-main-car-flag-x0.1.png.dat" index 3 using 1:($2-$3 > $2/10 ? $2-$3 : $2/10):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
+     '' index 3 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil (4 seeds)"
 unset multiplot
