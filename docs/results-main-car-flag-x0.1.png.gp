@@ -11,7 +11,7 @@ set key below left horizontal maxcols 2
 set yrange [-0.02:1.02]
 unset logscale y
 plot "results-main-car-flag-x0.1.png.dat" index 0 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
-     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (2 seeds)", \
+     '' index 0 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (4 seeds)", \
      "results-main-car-flag-x0.1.png.dat" index 1 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
      '' index 1 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil (4 seeds)", \
      0.42 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
@@ -23,7 +23,7 @@ set key below left horizontal maxcols 2
 set autoscale y
 set logscale y
 plot "results-main-car-flag-x0.1.png.dat" index 2 using 1:($2-$3 > $2/10 ? $2-$3 : $2/10):($2+$3) with filledcurves lc rgb "#0072B2" fs transparent solid 0.18 noborder notitle, \
-     '' index 2 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (2 seeds)", \
+     '' index 2 using 1:2 with lines lw 2 lc rgb "#0072B2" title "adv-off (4 seeds)", \
      "results-main-car-flag-x0.1.png.dat" index 3 using 1:($2-$3 > $2/10 ? $2-$3 : $2/10):($2+$3) with filledcurves lc rgb "#D55E00" fs transparent solid 0.18 noborder notitle, \
      '' index 3 using 1:2 with lines lw 2 lc rgb "#D55E00" title "cosil (4 seeds)"
 unset multiplot
