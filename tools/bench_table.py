@@ -50,7 +50,35 @@ for line in rows:
 for c in pending:
     emit(c, None)
 print()
-if trains:  # cosil-bench train: the whole job
+builds = {l.get("build") for l in rows if not is_torch(l)}
+if {"before", "after"} <= builds:  # a before/after log: one row per case, the two builds side by side
+    def ms(x):
+        return x["ms_per_iter"] if x["bench"] == "sequence" else x["ms_per_update"]
+
+    pairs = {}
+    for l in rows:
+        if not is_torch(l):
+            key = (l["bench"], l.get("case", "-"), l.get("method", "-"), l["memory"], l["lengths"], l["threads"])
+            pairs.setdefault(key, {})[l["build"]] = l
+    print("| bench | case | method | memory | lengths | threads | before ms (% of FMA peak) | after ms (% of FMA peak) | after / before |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for key, v in pairs.items():
+        b, a = v["before"], v["after"]
+        pb, pa = (100 * x["gemm_gflops_per_s"] / peak_of(x) for x in (b, a))
+        print(f"| {' | '.join(str(k) for k in key)} | {ms(b):.1f} ({pb:.0f} %) | {ms(a):.1f} ({pa:.0f} %) | **{ms(b) / ms(a):.2f}×** |")
+    print()
+    runs = {}
+    for t in trains:
+        runs.setdefault((t["domain"], t["threads"]), {})[t.get("build")] = t
+    print("| domain | threads | before env steps/s | after env steps/s | after / before | update share (after) |")
+    print("|---|---|---|---|---|---|")
+    for (domain, threads), v in runs.items():
+        b, a = v["before"], v["after"]
+        parts = a["wall_seconds_by_part"]
+        print(f"| {domain} | {threads} | {b['env_steps_per_second']:.2f} | {a['env_steps_per_second']:.2f} | "
+              f"**{a['env_steps_per_second'] / b['env_steps_per_second']:.2f}×** | {100 * parts['update'] / sum(parts.values()):.1f} % |")
+    print()
+elif trains:  # cosil-bench train: the whole job
     print("| domain | threads | build | env steps | updates | wall s | env steps/s | update share |")
     print("|---|---|---|---|---|---|---|---|")
     for t in trains:
