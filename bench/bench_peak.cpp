@@ -4,13 +4,18 @@
 // kernels chose (cosil/nn/simd.hpp: AVX-512 or AVX2 + FMA at run time in a plain x86-64 build, else the build's
 // own vectors — GCC vector extensions: 16 floats with AVX-512, 8 with AVX, 4 with SSE), so that a plain Release
 // build's percentages are of the AVX-512 peak its kernels run at, not of SSE2's. Where the CPU has AVX512-BF16,
-// also the bf16 kernel's VDPBF16PS throughput (bf16_dot_gflops_per_s: 2 multiply-adds per float lane).
+// also the bf16 kernel's VDPBF16PS throughput (bf16_dot_gflops_per_s: 2 multiply-adds per float lane). With two or
+// more threads, also what one hand-off of the engine's pool costs (handoff_us: nn::ThreadPool::run of empty tasks,
+// its round trip between cores) — the price of every split, which depends on where the VM placed its vCPUs
+// (the same cache or not); cosil-bench update counts the hand-offs per update.
+#include <atomic>
 #include <cstdio>
 #include <thread>
 #include <vector>
 
 #include "bench_common.hpp"
 #include "cosil/nn/gemm_bf16.hpp"
+#include "cosil/nn/parallel.hpp"
 #include "cosil/nn/simd.hpp"
 
 namespace cosil::bench {
@@ -97,6 +102,22 @@ double measure(float (*chains)(long), long iterations, int threads, double flops
   }
   return median(results);
 }
+/// Median over 5 repeats of the microseconds one nn::ThreadPool::run of `threads` empty tasks takes (the caller's
+/// hand-off to the workers and its wait for their answers), 20,000 runs per repeat after 2,000 to wake the workers.
+double handoff_us(int threads) {
+  nn::ThreadPool pool(threads);
+  std::atomic<int> sink{0};
+  auto task = [&](int k) { sink.fetch_add(k, std::memory_order_relaxed); };
+  for (int i = 0; i < 2000; ++i) pool.run(threads, task);
+  std::vector<double> results;
+  for (int repeat = 0; repeat < 5; ++repeat) {
+    constexpr int runs = 20000;
+    const double t0 = now_seconds();
+    for (int i = 0; i < runs; ++i) pool.run(threads, task);
+    results.push_back(1e6 * (now_seconds() - t0) / runs);
+  }
+  return median(results);
+}
 }  // namespace
 
 int peak_main(int argc, char** argv) {
@@ -122,6 +143,7 @@ int peak_main(int argc, char** argv) {
 #ifdef COSIL_BF16_KERNEL
   if (nn::bf16::available()) j.field("bf16_dot_gflops_per_s", measure(bf16_chains, iterations, threads, 2.0 * 2 * 16));
 #endif
+  if (threads >= 2) j.field("handoff_us", handoff_us(threads));
   j.field("build_flags", COSIL_BUILD_FLAGS);
   std::printf("%s\n", j.str().c_str());
   return 0;

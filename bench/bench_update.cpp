@@ -82,6 +82,7 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   std::vector<double> times;
   double valid = 0;
   nn::madd_counter().store(0);
+  const std::uint64_t handoffs0 = nn::thread_pool().handoffs();
   const CpuSample c0 = CpuSample::take();
   const double start = now_seconds();
   for (int i = warmup; i < n_batches; ++i) {
@@ -94,6 +95,7 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
   const double wall = now_seconds() - start;
   const CpuSample c1 = CpuSample::take();
   const double flops = 2.0 * static_cast<double>(nn::madd_counter().load()) / iters;
+  const double handoffs = static_cast<double>(nn::thread_pool().handoffs() - handoffs0) / iters;
   const double med = median(times);
   JsonLine j;
   j.field("bench", "update").field("case", name).field("method", opt.str("method"))
@@ -108,6 +110,7 @@ int run_case(const Options& opt, const std::string& name, const Case& c) {
       .field("ms_max", 1e3 * *std::max_element(times.begin(), times.end())).field("gemm_flops_per_update", flops)
       .field("gemm_gflops_per_s", flops / med / 1e9)
       .field("thread1_speed", threads < 2 ? 1.0 : nn::split_balance(nn::SplitKind::products).speed(1) / nn::split_balance(nn::SplitKind::products).speed(0))
+      .field("handoffs_per_update", handoffs)  // the pool's round trips (times cosil-bench peak's handoff_us)
       .field("other_load", other_load(c0, c1, wall))
       .field("build_flags", COSIL_BUILD_FLAGS);
   std::printf("%s\n", j.str().c_str());

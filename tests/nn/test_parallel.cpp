@@ -113,6 +113,24 @@ TEST_CASE("ThreadPool::run: more tasks than threads all run, once each; the extr
   CHECK(worker_done.load());
 }
 
+TEST_CASE("ThreadPool::handoffs counts the runs handed to the workers, not those the caller ran alone", "[nn][parallel]") {
+  ThreadPool pool(2);
+  int ran = 0;
+  auto task = [&](int k) {
+    if (k == 0) ++ran;
+  };
+  const std::uint64_t start = pool.handoffs();
+  pool.run(2, task);
+  pool.run(3, task);
+  CHECK(pool.handoffs() - start == 2);
+  pool.run(1, task);  // one task: the caller alone
+  CHECK(pool.handoffs() - start == 2);
+  ThreadPool single(1);
+  single.run(2, task);  // no worker: both tasks on the caller
+  CHECK(single.handoffs() == 0);
+  CHECK(ran == 4);
+}
+
 TEST_CASE("run_concurrently on two threads: one pass per thread, neither split again", "[nn][parallel]") {
   const Threads threads(2);
   std::thread::id first_id, second_id;

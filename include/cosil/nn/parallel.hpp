@@ -37,6 +37,13 @@ class ThreadPool {
 
   int threads() const { return static_cast<int>(workers_.size()) + 1; }
 
+  /// How many times run() has handed tasks to the workers (calls that ran on the caller alone do not count).
+  /// Why: each hand-off is a round trip between cores (the ticket's cache line there, `pending_`'s back), whose
+  /// cost depends on where the VM put its vCPUs; cosil-bench multiplies the count per update by the measured
+  /// round trip (`cosil-bench peak --threads 2`) to say what the splits' synchronisation costs. Only the thread
+  /// that calls run() writes it (run() is not reentrant).
+  std::uint64_t handoffs() const { return handoffs_; }
+
   /// Whether the calling thread is running one of the pool's tasks (always, on a worker). Work started from
   /// inside a task runs on that thread alone: run() is not reentrant, so a nested run() executes its tasks one
   /// after another on the caller, and available_threads() is 1 there.
@@ -65,6 +72,7 @@ class ThreadPool {
       return;
     }
     const int spread = std::min(n_tasks, threads());  // tasks 0 … spread-1 one per thread
+    ++handoffs_;
     task_ = [](void* ctx, int k) { (*static_cast<F*>(ctx))(k); };
     context_ = &f;
     pending_.store(spread - 1, std::memory_order_relaxed);
@@ -153,6 +161,7 @@ class ThreadPool {
   std::atomic<bool> stop_{false};
   void (*task_)(void*, int) = nullptr;
   void* context_ = nullptr;
+  std::uint64_t handoffs_ = 0;
 };
 
 /// The engine's pool (one per process). Starts with one thread.
