@@ -242,12 +242,16 @@ TEST_CASE("gemm in float: the product is the same bit for bit wherever C is spli
             gemm<float>(1.5f, A, ta, B1, tb, 1.0f, parts.rightCols(n - j), 1);
             CHECK(parts == whole);
           }
-          for (Index i = 16; i < m; i += 16) {  // rows [0, i) and [i, m)
+          // rows [0, i) and [i, m): each part on the kernel of the whole product, as gemm() runs it (with bf16
+          // products a part of fewer than bf16_min_rows rows stays on the bf16 kernel when the whole product is on it)
+          const bool in_bf16 = in_bf16_products<float>(m);
+          for (Index i = 16; i < m; i += 16) {
             Matrix<float> parts = C0;
-            const Matrix<float> A0 = ta ? Matrix<float>(A.leftCols(i)) : Matrix<float>(A.topRows(i));
-            const Matrix<float> A1 = ta ? Matrix<float>(A.rightCols(m - i)) : Matrix<float>(A.bottomRows(m - i));
-            gemm<float>(1.5f, A0, ta, B, tb, 1.0f, parts.topRows(i), 1);
-            gemm<float>(1.5f, A1, ta, B, tb, 1.0f, parts.bottomRows(m - i), 1);
+            const float* a1 = ta ? A.data() + i * A.outerStride() : A.data() + i;
+            detail::gemm_dispatch<float>(in_bf16, true, ta, tb, i, n, k, 1.5f, A.data(), A.outerStride(), B.data(), B.outerStride(),
+                                         parts.data(), m);
+            detail::gemm_dispatch<float>(in_bf16, true, ta, tb, m - i, n, k, 1.5f, a1, A.outerStride(), B.data(), B.outerStride(),
+                                         parts.data() + i, m);
             CHECK(parts == whole);
           }
         }

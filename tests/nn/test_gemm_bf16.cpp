@@ -101,11 +101,12 @@ TEST_CASE("gemm with bf16 products: every transposition, partial vectors, odd an
   const Bf16Scope on;
   std::mt19937 gen(2);
   int cases = 0;
-  // m: under a vector, a partial vector, whole tiles of 1, 2 and 4 vectors, two row blocks; k: one pair, an odd
-  // count, one depth block exactly, one step over it, several blocks
+  // m: under a vector (1, 5, 15: these stay in float, bf16_min_rows), one vector, a partial vector, whole tiles of
+  // 1, 2 and 4 vectors, two row blocks; k: one pair, an odd count, one depth block exactly, one step over it,
+  // several blocks
   for (bool ta : {false, true})
     for (bool tb : {false, true})
-      for (Index m : {1, 5, 16, 17, 64, 100, 300})
+      for (Index m : {1, 5, 15, 16, 17, 64, 100, 300})
         for (Index n : {1, 5, 7, 33})
           for (Index k : {1, 2, 3, 256, 257, 600}) {
             INFO("op(A) " << (ta ? "Aᵀ" : "A") << ", op(B) " << (tb ? "Bᵀ" : "B") << ", m " << m << ", n " << n << ", k " << k);
@@ -113,13 +114,51 @@ TEST_CASE("gemm with bf16 products: every transposition, partial vectors, odd an
             const Matrix<float> C0 = random(m, n, gen);
             Matrix<float> C = C0;
             gemm<float>(0.5f, A, ta, B, tb, 1.0f, C, 1);
-            REQUIRE(error_vs_rounded(C, A, ta, B, tb, 0.5, C0) < accumulation_bound(k));
             Matrix<float> D = Matrix<float>::Constant(m, n, std::numeric_limits<float>::quiet_NaN());  // beta 0: written, not read
             gemm<float>(0.5f, A, ta, B, tb, 0.0f, D, 1);
-            REQUIRE(error_vs_rounded(D, A, ta, B, tb, 0.5, Matrix<float>::Zero(m, n)) < accumulation_bound(k));
+            if (m < bf16_min_rows) {  // the float product, bit for bit
+              set_bf16_products(false);
+              Matrix<float> C_fp32 = C0, D_fp32(m, n);
+              gemm<float>(0.5f, A, ta, B, tb, 1.0f, C_fp32, 1);
+              gemm<float>(0.5f, A, ta, B, tb, 0.0f, D_fp32, 1);
+              set_bf16_products(true);
+              REQUIRE(C == C_fp32);
+              REQUIRE(D == D_fp32);
+            } else {
+              REQUIRE(error_vs_rounded(C, A, ta, B, tb, 0.5, C0) < accumulation_bound(k));
+              REQUIRE(error_vs_rounded(D, A, ta, B, tb, 0.5, Matrix<float>::Zero(m, n)) < accumulation_bound(k));
+            }
             ++cases;
           }
-  CHECK(cases == 2 * 2 * 7 * 4 * 6);
+  CHECK(cases == 2 * 2 * 8 * 4 * 6);
+}
+
+TEST_CASE("gemm with bf16 products: a product of fewer than bf16_min_rows rows is the float product, not the rounded one", "[nn][bf16]") {
+  if (!kernel_runs_here()) return;
+  std::mt19937 gen(6);
+  // a head's shapes: one output over 5,120 replayed steps (forward), its weight gradient (m 1, k 5,120)
+  for (const auto& [m, n, k, tb] : {std::tuple{Index{1}, Index{5120}, Index{256}, false}, std::tuple{Index{1}, Index{256}, Index{5120}, true},
+                                   std::tuple{Index{2}, Index{640}, Index{128}, false}}) {
+    INFO("m " << m << ", n " << n << ", k " << k);
+    const Matrix<float> A = random(m, k, gen), B = tb ? random(n, k, gen) : random(k, n, gen);
+    Matrix<float> fp32(m, n), bf(m, n);
+    gemm<float>(1.0f, A, false, B, tb, 0.0f, fp32, 1);
+    {
+      const Bf16Scope on;
+      gemm<float>(1.0f, A, false, B, tb, 0.0f, bf, 1);
+    }
+    CHECK(bf == fp32);
+  }
+  // at bf16_min_rows rows the same head-like product is rounded (the rule's edge, so that the check above can fail)
+  const Matrix<float> A = random(bf16_min_rows, 256, gen), B = random(256, 640, gen);
+  Matrix<float> fp32(bf16_min_rows, 640), bf(bf16_min_rows, 640);
+  gemm<float>(1.0f, A, false, B, false, 0.0f, fp32, 1);
+  {
+    const Bf16Scope on;
+    gemm<float>(1.0f, A, false, B, false, 0.0f, bf, 1);
+  }
+  CHECK(bf != fp32);
+  CHECK(error_vs_rounded(bf, A, false, B, false, 1.0, Matrix<float>::Zero(bf16_min_rows, 640)) < accumulation_bound(256));
 }
 
 TEST_CASE("gemm with bf16 products is not the float product: within the operands' rounding of it, and not closer", "[nn][bf16]") {
@@ -147,7 +186,9 @@ TEST_CASE("gemm with bf16 products on two threads (columns or rows of C split) g
   const Bf16Scope on;
   std::mt19937 gen(4);
   set_num_threads(2);
-  for (const auto& [m, n, k] : {std::tuple{Index{512}, Index{40}, Index{128}}, std::tuple{Index{2000}, Index{3}, Index{300}}})
+  // the last: rows split 32 + 8 — the 8-row part stays on the bf16 kernel, as the unsplit 40-row product does
+  for (const auto& [m, n, k] : {std::tuple{Index{512}, Index{40}, Index{128}}, std::tuple{Index{2000}, Index{3}, Index{300}},
+                                std::tuple{Index{40}, Index{3}, Index{60000}}})
     for (bool ta : {false, true}) {
       const Matrix<float> A = ta ? random(k, m, gen) : random(m, k, gen), B = random(k, n, gen);
       Matrix<float> one(m, n), two(m, n);
@@ -162,7 +203,8 @@ TEST_CASE("PackedLhs with bf16 products: gemm's sums bit for bit; a weight packe
   if (!kernel_runs_here()) return;
   std::mt19937 gen(5);
   for (bool trans : {false, true})
-    for (const auto& [m, k] : {std::pair{Index{512}, Index{128}}, std::pair{Index{35}, Index{21}}, std::pair{Index{300}, Index{600}}})
+    for (const auto& [m, k] : {std::pair{Index{512}, Index{128}}, std::pair{Index{35}, Index{21}}, std::pair{Index{300}, Index{600}},
+                               std::pair{Index{3}, Index{64}}})
       for (Index n : {Index{32}, Index{5}}) {
         INFO("op(A) " << (trans ? "Aᵀ" : "A") << ", m " << m << ", k " << k << ", n " << n);
         const Matrix<float> A = trans ? random(k, m, gen) : random(m, k, gen), B = random(k, n, gen), C0 = random(m, n, gen);
@@ -173,11 +215,13 @@ TEST_CASE("PackedLhs with bf16 products: gemm's sums bit for bit; a weight packe
           Matrix<float> C = C0, G = C0;
           packed.multiply(2.0f, B, 1.0f, C);
           gemm<float>(2.0f, A, trans, B, false, 1.0f, G, 1);
-          CHECK(C == G);
-          CHECK(error_vs_rounded(C, A, trans, B, false, 2.0, C0) < accumulation_bound(k));
+          CHECK(C == G);  // m = 3: both in float (bf16_min_rows)
           Matrix<float> D = Matrix<float>::Constant(m, n, std::numeric_limits<float>::quiet_NaN());
           packed.multiply(2.0f, B, 0.0f, D);
-          CHECK(error_vs_rounded(D, A, trans, B, false, 2.0, Matrix<float>::Zero(m, n)) < accumulation_bound(k));
+          if (m >= bf16_min_rows) {
+            CHECK(error_vs_rounded(C, A, trans, B, false, 2.0, C0) < accumulation_bound(k));
+            CHECK(error_vs_rounded(D, A, trans, B, false, 2.0, Matrix<float>::Zero(m, n)) < accumulation_bound(k));
+          }
         }
         // packed in fp32, multiplied while bf16 is on: the precision of the packing holds (fp32's exact-ish sums)
         PackedLhs<float> fp32;

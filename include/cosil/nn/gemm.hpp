@@ -215,14 +215,18 @@ void remainder_gemm(simd::Isa isa, bool accumulate, bool ta, bool tb, Index m, I
 /// Single-threaded C(m×n) = alpha·op(A)·op(B) + beta·C, beta 1 (accumulate) or 0: on cosil's kernel for the CPU's
 /// widest set (own_products: float, whole vectors of rows; it writes C without reading it when beta is 0), on
 /// Eigen's for the rest (which only accumulates: its rows of C are zeroed first).
+/// `in_bf16`: on the bf16 kernel (in_bf16_products(m) of the whole product, decided before any split so that the
+/// threads' parts run on the kernel the unsplit product would).
 template <class S>
-void gemm_dispatch(bool accumulate, bool ta, bool tb, Index m, Index n, Index k, S alpha, const S* a, Index lda,
-                   const S* b, Index ldb, S* c, Index ldc) {
+void gemm_dispatch(bool in_bf16, bool accumulate, bool ta, bool tb, Index m, Index n, Index k, S alpha, const S* a,
+                   Index lda, const S* b, Index ldb, S* c, Index ldc) {
   if constexpr (std::is_same_v<S, float>) {
-    if (bf16_products()) {  // every row on the bf16 kernel (it pads a last partial vector itself)
+    if (in_bf16) {  // every row on the bf16 kernel (it pads a last partial vector itself)
       bf16::multiply(accumulate, ta, tb, m, n, k, alpha, a, lda, nullptr, b, ldb, c, ldc);
       return;
     }
+  } else {
+    (void)in_bf16;
   }
   if (own_products<S>()) {
     const simd::Isa isa = simd::selected_isa<S>();
@@ -267,6 +271,8 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
   const S* b = B.data();
   S* c = C.data();
   const Index lda = A.outerStride(), ldb = B.outerStride(), ldc = C.outerStride();
+  const bool in_bf16 = in_bf16_products<S>(m);
+  const bool independent = in_bf16 || own_products<S>();  // split_independent_products, for this product's kernel
   int parts = threads == 0 ? available_threads() : threads;
   if (static_cast<double>(m) * n * k < parallel_gemm_min_madds) parts = 1;
   if (parts > 1 && n >= 2 * parts) {
@@ -274,17 +280,17 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
     // own columns, so no synchronisation.
     run_split(SplitKind::products, n, 1, parts, [&](Index j0, Index j1) {
       const S* bj = trans_b ? b + j0 : b + j0 * ldb;
-      detail::gemm_dispatch(accumulate, trans_a, trans_b, m, j1 - j0, k, alpha, a, lda, bj, ldb, c + j0 * ldc, ldc);
-    }, split_independent_products<S>());
+      detail::gemm_dispatch(in_bf16, accumulate, trans_a, trans_b, m, j1 - j0, k, alpha, a, lda, bj, ldb, c + j0 * ldc, ldc);
+    }, independent);
   } else if (parts > 1 && m >= 16 * parts) {
     // Few columns (a recurrent step): split the rows of C (and of op(A)) instead, at multiples of 16 rows (whole
     // vectors of every kernel, so each row is computed as on one thread).
     run_split(SplitKind::products, m, 16, parts, [&](Index i0, Index i1) {
       const S* ai = trans_a ? a + i0 * lda : a + i0;
-      detail::gemm_dispatch(accumulate, trans_a, trans_b, i1 - i0, n, k, alpha, ai, lda, b, ldb, c + i0, ldc);
-    }, split_independent_products<S>());
+      detail::gemm_dispatch(in_bf16, accumulate, trans_a, trans_b, i1 - i0, n, k, alpha, ai, lda, b, ldb, c + i0, ldc);
+    }, independent);
   } else {
-    detail::gemm_dispatch(accumulate, trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, c, ldc);
+    detail::gemm_dispatch(in_bf16, accumulate, trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, c, ldc);
   }
 }
 
@@ -303,7 +309,7 @@ class PackedLhs {
   void pack(const ConstRef<S>& A, bool trans) {
     set_shape(A, trans);
     if constexpr (std::is_same_v<S, float>) {
-      if (bf16_products()) {  // packed for the bf16 kernel, every row (set_bf16_products)
+      if (in_bf16_products<S>(m_)) {  // packed for the bf16 kernel, every row (set_bf16_products)
         packing_ = Packing::bf16;
         const auto words = static_cast<std::size_t>(bf16::packed_words(m_, k_));
         if (bf16_block_.size() < words) bf16_block_.resize(words);

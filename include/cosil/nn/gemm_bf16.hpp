@@ -9,9 +9,11 @@
 // finite-difference tests check, and a run records its precision (run.cfg) so that it is resumed and evaluated in
 // it. docs/design.md ("bf16 products") says what was validated.
 //
-// What runs in bf16 when it is on: every float product of gemm() and PackedLhs::multiply — the layers' forward
-// passes, their input and weight gradients, the recurrent step, acting. The implicit convolutions (Block-Picking's
-// encoder, cosil/nn/conv_kernels.hpp) and PackedLhs::multiply_packed stay in float.
+// What runs in bf16 when it is on: every float product of gemm() and PackedLhs::multiply with at least
+// bf16_min_rows (16) rows — the layers' forward passes, their input and weight gradients, the recurrent step,
+// acting. Products of fewer rows (the heads' 1–2 outputs, their weight gradients) stay in float: they are bound by
+// converting op(B), not by the multiply-adds (bf16_min_rows below says why). The implicit convolutions
+// (Block-Picking's encoder, cosil/nn/conv_kernels.hpp) and PackedLhs::multiply_packed stay in float.
 //
 // The kernel (one instruction set: AVX-512F + BW + BF16, compiled in a `#pragma GCC target` region like the other
 // wide kernels, cosil/nn/simd.hpp): the tile is that of the float kernel (gemm_tiles.hpp) — up to 4 vectors of 16
@@ -338,5 +340,19 @@ inline void set_bf16_products(bool on) {
   KernelSwitch<Bf16ProductsTag>::set(on);
 }
 inline bool bf16_products() { return KernelSwitch<Bf16ProductsTag>::get(); }
+
+/// Products of fewer rows than one vector stay in float while the bf16 products are on. Why: the kernel converts and
+/// packs all of op(B) (k × n) for any m, and each packed column then serves only m rows — 2m flops per converted
+/// value, 2 for a head's m = 1 (a critic's Q head over 5,120 replayed steps packs 256 × 5,120 values for 2.6 MFLOP).
+/// Those products are bound by the conversion, not by the multiply-adds, so VDPBF16PS gains nothing there; measured
+/// on the Car-Flag update (one thread) the op(B) packing was 8 % of the bf16 update before this rule
+/// (docs/performance.md, "bf16: the heads stay in float", session 22). Decided on the whole product, before the
+/// threads split it, so that a split never moves rows between the kernels.
+inline constexpr Index bf16_min_rows = 16;
+template <class S>
+bool in_bf16_products(Index m) {
+  if constexpr (std::is_same_v<S, float>) return bf16_products() && m >= bf16_min_rows;
+  else return false;
+}
 
 }  // namespace cosil::nn
