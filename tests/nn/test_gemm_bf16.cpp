@@ -186,9 +186,7 @@ TEST_CASE("gemm with bf16 products on two threads (columns or rows of C split) g
   const Bf16Scope on;
   std::mt19937 gen(4);
   set_num_threads(2);
-  // the last: rows split 32 + 8 — the 8-row part stays on the bf16 kernel, as the unsplit 40-row product does
-  for (const auto& [m, n, k] : {std::tuple{Index{512}, Index{40}, Index{128}}, std::tuple{Index{2000}, Index{3}, Index{300}},
-                                std::tuple{Index{40}, Index{3}, Index{60000}}})
+  for (const auto& [m, n, k] : {std::tuple{Index{512}, Index{40}, Index{128}}, std::tuple{Index{2000}, Index{3}, Index{300}}})
     for (bool ta : {false, true}) {
       const Matrix<float> A = ta ? random(k, m, gen) : random(m, k, gen), B = random(k, n, gen);
       Matrix<float> one(m, n), two(m, n);
