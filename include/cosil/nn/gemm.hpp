@@ -64,10 +64,11 @@ bool own_products() {
 /// Whether a product's entries are the same wherever gemm() splits C (cosil's float and bf16 kernels sum every
 /// entry in one fixed order; Eigen's chooses its blocking from the part's shape): only then may the split follow
 /// the threads' measured speeds (nn::SplitBalance), which vary from run to run.
+/// `rows`: the product's m, which decides whether it runs on the bf16 kernel (in_bf16_products); without it, a product
+/// of at least bf16_min_rows rows (the recurrent layers' time loops).
 template <class S>
-bool split_independent_products() {
-  if constexpr (std::is_same_v<S, float>) return own_products<S>() || bf16_products();
-  return false;
+bool split_independent_products(Index rows = bf16_min_rows) {
+  return in_bf16_products<S>(rows) || own_products<S>();
 }
 
 namespace detail {
@@ -272,7 +273,7 @@ void gemm(S alpha, const ConstRef<S>& A, bool trans_a, const ConstRef<S>& B, boo
   S* c = C.data();
   const Index lda = A.outerStride(), ldb = B.outerStride(), ldc = C.outerStride();
   const bool in_bf16 = in_bf16_products<S>(m);
-  const bool independent = in_bf16 || own_products<S>();  // split_independent_products, for this product's kernel
+  const bool independent = split_independent_products<S>(m);
   int parts = threads == 0 ? available_threads() : threads;
   if (static_cast<double>(m) * n * k < parallel_gemm_min_madds) parts = 1;
   if (parts > 1 && n >= 2 * parts) {

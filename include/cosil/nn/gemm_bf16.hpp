@@ -344,10 +344,10 @@ inline bool bf16_products() { return KernelSwitch<Bf16ProductsTag>::get(); }
 /// Products of fewer rows than one vector stay in float while the bf16 products are on. Why: the kernel converts and
 /// packs all of op(B) (k × n) for any m, and each packed column then serves only m rows — 2m flops per converted
 /// value, 2 for a head's m = 1 (a critic's Q head over 5,120 replayed steps packs 256 × 5,120 values for 2.6 MFLOP).
-/// Those products are bound by the conversion, not by the multiply-adds, so VDPBF16PS gains nothing there; measured
-/// on the Car-Flag update (one thread) the op(B) packing was 8 % of the bf16 update before this rule
-/// (docs/performance.md, "bf16: the heads stay in float", session 22). Decided on the whole product, before the
-/// threads split it, so that a split never moves rows between the kernels.
+/// Those products are bound by the conversion, not by the multiply-adds, so VDPBF16PS gains nothing there and float
+/// costs nothing more; they keep float's precision. Measured on the bf16 updates, 0.97–1.06×: no speed-up the VM
+/// resolves (docs/performance.md, "bf16: the heads stay in float", session 22). Decided on the whole product, before
+/// the threads split it, so that a split never moves rows between the kernels.
 inline constexpr Index bf16_min_rows = 16;
 template <class S>
 bool in_bf16_products(Index m) {
