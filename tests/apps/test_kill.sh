@@ -23,7 +23,7 @@ duration_ms=$(( ($(date +%s%N) - t0) / 1000000 ))
 echo "reference run: ${duration_ms} ms"
 
 no_clock_progress() { cut -d, -f4 --complement "$1/progress.csv"; }
-no_clock_summary() { grep -v -e wall_seconds -e _per_second "$1/summary.json"; }
+no_clock_summary() { grep -v -e wall_seconds -e _per_second -e cpu_seconds "$1/summary.json"; }
 same_as_reference() {
   cmp -s "$dir/reference/policy.cosil" "$1/policy.cosil" || fail "$1: policy.cosil differs from the uninterrupted run's"
   diff <(no_clock_progress "$dir/reference") <(no_clock_progress "$1") >&2 || fail "$1: progress.csv differs"

@@ -84,7 +84,9 @@ std::string summary_without_clock(const fs::path& dir) {
   std::istringstream in(text_of(dir / "summary.json"));
   std::string out, line;
   while (std::getline(in, line))
-    if (line.find("wall_seconds") == std::string::npos && line.find("_per_second") == std::string::npos) out += line + "\n";
+    if (line.find("wall_seconds") == std::string::npos && line.find("_per_second") == std::string::npos &&
+        line.find("cpu_seconds") == std::string::npos)
+      out += line + "\n";
   return out;
 }
 void require_same_results(const fs::path& a, const fs::path& b) {
@@ -386,6 +388,10 @@ TEST_CASE("the loop's wall time by part: what each part times lands in it, and t
   CHECK(p.sum() <= p.process);
   CHECK(p.process <= r.wall_seconds + 1e-9);
   CHECK(r.collection_seconds >= p.environment);
+  // the processor clock: the busy waits spin, so at least their time is CPU time; one thread cannot use more than
+  // the wall time (std::clock ticks in microseconds)
+  CHECK(r.cpu_seconds >= 0.9 * (0.002 * static_cast<double>(r.updates)));
+  CHECK(r.cpu_seconds <= r.wall_seconds * nn::num_threads() + 0.01);
   // summary.json holds them on one line (the resume comparisons drop it with the other clock lines)
   const std::string summary = text_of(dir / "summary.json");
   const auto line_start = summary.find("\"wall_seconds_by_part\": {\"acting\": ");
@@ -394,4 +400,40 @@ TEST_CASE("the loop's wall time by part: what each part times lands in it, and t
   for (const char* key : {"environment", "expert", "replay", "update", "evaluation", "saving", "other"})
     CHECK(line.find(std::string("\"") + key + "\": ") != std::string::npos);
   fs::remove_all(dir);
+}
+
+TEST_CASE("the CPU time continues across a resume, and is unknown (null) after a checkpoint that did not record it", "[train][resume]") {
+  const long events = cosil_events();
+  const auto dir = fresh_dir("cpu_clock");
+  const TrainResult first = cosil_run(dir, false, events / 2);
+  REQUIRE(first.interrupted);
+  REQUIRE(first.cpu_seconds > 0);
+  // the interrupted run's checkpoint holds its CPU time so far; the resumed run adds its own
+  const CheckpointReader r = CheckpointReader::read(dir / "checkpoint.cosil");
+  REQUIRE(r.has("train.cpu"));
+  io::Reader cpu = r.section("train.cpu");
+  const double stored = cpu.get_f64();
+  CHECK(stored > 0);
+  CHECK(stored <= first.cpu_seconds + 1e-9);
+  const auto copy = fresh_dir("cpu_clock_old");
+  fs::copy(dir, copy, fs::copy_options::recursive);
+  const TrainResult finished = cosil_run(dir, true, -1);
+  REQUIRE(!finished.interrupted);
+  CHECK(finished.cpu_seconds > stored);
+  CHECK(text_of(dir / "summary.json").find("\"cpu_seconds\": null") == std::string::npos);
+  // the same checkpoint without its train.cpu section, as a build before it wrote: resumes, the CPU time is unknown
+  CheckpointWriter w;
+  for (const std::string& name : r.names()) {
+    if (name == "train.cpu") continue;
+    const io::Reader section = r.section(name);
+    w.section(name).put(section.data.data(), section.data.size());
+  }
+  for (const char* name : {"checkpoint.cosil", "checkpoint.prev.cosil"}) fs::remove(copy / name);
+  io::write_atomically(copy / "checkpoint.cosil", w.encode());
+  const TrainResult old = cosil_run(copy, true, -1);
+  REQUIRE(!old.interrupted);
+  CHECK(std::isnan(old.cpu_seconds));
+  CHECK(text_of(copy / "summary.json").find("\"cpu_seconds\": null") != std::string::npos);
+  fs::remove_all(dir);
+  fs::remove_all(copy);
 }

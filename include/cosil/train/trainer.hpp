@@ -15,8 +15,10 @@
 //                 eval_length, then the agent's statistic_names (means over the updates since the previous
 //                 evaluation)
 //   summary.json  configuration, seed, final and best evaluation, wall time (and the part spent collecting episodes),
-//                 where this process's time went (wall_seconds_by_part: acting, environment, expert, replay, update,
-//                 evaluation, saving, other; TrainResult::time), updates/s, version, flags
+//                 CPU time (cpu_seconds, every thread's, summed over the processes that ran it: the cost of a run
+//                 that shared its cores or was paused, which its wall time overstates), where this process's time
+//                 went (wall_seconds_by_part: acting, environment, expert, replay, update, evaluation, saving,
+//                 other; TrainResult::time), updates/s, version, flags
 //   policy.cosil  the actor's parameters (deployable)
 //   checkpoint.cosil  everything the rest of the run depends on, every checkpoint_every iterations and at the end:
 //                 the agent's sections (networks, targets, optimiser moments, α, counters, random streams) and
@@ -37,6 +39,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <ctime>
 #include <deque>
 #include <cstdio>
 #include <filesystem>
@@ -100,6 +103,10 @@ struct TrainResult {
   long env_steps = 0, episodes = 0, updates = 0;
   double wall_seconds = 0;
   double collection_seconds = 0;  ///< of wall_seconds, this process's time collecting training episodes (acting, env steps)
+  /// CPU seconds of every thread of the processes that ran it (std::clock), summed across resumes up to the last
+  /// checkpoint each one wrote, like wall_seconds; NaN when not known (resumed from a checkpoint written before
+  /// cosil recorded it, or no processor clock).
+  double cpu_seconds = 0;
   TimeBreakdown time;             ///< of wall_seconds, this process's time by part
   bool interrupted = false;
   std::string stopped;  ///< why the guard stopped the run (empty: it was not stopped)
@@ -331,6 +338,7 @@ class Trainer {
     auto previous_term = std::signal(SIGTERM, detail::cosil_on_sigint);
     process_start_ = now();
     start_ = process_start_ - elapsed_;
+    cpu_start_ = cpu_now() - cpu_elapsed_;  // NaN stays NaN: not known
     terminal_ = config_.progress_line && ::isatty(STDERR_FILENO);
 
     // The schedule (docs/algorithms.md §3.6) as resumable steps: every point at which the loop can stop —
@@ -381,7 +389,7 @@ class Trainer {
       }
       checkpoint();
     }
-    fill_totals(now() - start_);
+    fill_totals(now() - start_, cpu_now() - cpu_start_);
     write_summary();
     if (terminal_) std::fprintf(stderr, "\n");
     std::signal(SIGINT, previous);
@@ -601,6 +609,11 @@ class Trainer {
   }
 
   static double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+  /// This process's processor time, every thread's (std::clock: CLOCK_PROCESS_CPUTIME_ID on Linux); NaN without one.
+  static double cpu_now() {
+    const std::clock_t c = std::clock();
+    return c == static_cast<std::clock_t>(-1) ? std::nan("") : static_cast<double>(c) / CLOCKS_PER_SEC;
+  }
 
   /// One episode (uniform-random or the agent's training policy), stored whole; returns its length, or 0 when it
   /// was dropped: interrupted (its random draws are given back, so that a resumed run collects it again exactly)
@@ -795,6 +808,7 @@ class Trainer {
       << ",\n  \"env_steps\": " << result_.env_steps << ",\n  \"episodes\": " << result_.episodes << ",\n  \"updates\": " << result_.updates
       << ",\n  \"wall_seconds\": " << detail::format_double(wall)
       << ",\n  \"collection_wall_seconds\": " << detail::format_double(result_.collection_seconds)
+      << ",\n  \"cpu_seconds\": " << (std::isfinite(result_.cpu_seconds) ? detail::format_double(result_.cpu_seconds) : std::string("null"))
       << ",\n  \"wall_seconds_by_part\": " << time_json(result_.time)
       << ",\n  \"updates_per_second\": " << detail::format_double(wall > 0 ? result_.updates / wall : 0.0)
       << ",\n  \"env_steps_per_second\": " << detail::format_double(wall > 0 ? result_.env_steps / wall : 0.0)
@@ -806,11 +820,12 @@ class Trainer {
     io::write_atomically(config_.out / "summary.json", std::vector<unsigned char>(text.begin(), text.end()));
   }
 
-  void fill_totals(double wall_seconds) {
+  void fill_totals(double wall_seconds, double cpu_seconds) {
     result_.env_steps = env_steps_;
     result_.episodes = episodes_;
     result_.updates = updates_;
     result_.wall_seconds = wall_seconds;
+    result_.cpu_seconds = cpu_seconds;
     result_.collection_seconds = collect_seconds_;
     result_.time = time_;
     // this process's share, at the same instant as the wall time (0 before run() started: a restore)
@@ -835,6 +850,7 @@ class Trainer {
     const Stopwatch watch{time_.saving};
     learner_.save_policy(config_.out / "policy.cosil");
     elapsed_ = now() - start_;
+    cpu_elapsed_ = cpu_now() - cpu_start_;
     CheckpointWriter w;
     learner_.write_checkpoint(w);
     w.section("train.identity").put_text(identity());
@@ -856,6 +872,7 @@ class Trainer {
     put_evaluation(rows, result_.final_eval);
     put_evaluation(rows, result_.best_eval);
     replay_.save(w.section("train.replay"));
+    w.section("train.cpu").put_f64(cpu_elapsed_);  // its own section: checkpoints written before it still resume
     if (replay_.has_behaviour()) replay_.save_behaviour(w.section("train.replay.behaviour"));
     io::write_atomically_keeping_previous(config_.out / "checkpoint.cosil", config_.out / "checkpoint.prev.cosil", w.encode());
   }
@@ -971,6 +988,13 @@ class Trainer {
       replay_.load_behaviour(behaviour);
       behaviour.expect_end();
     }
+    double cpu_elapsed = std::nan("");  // a checkpoint from before cpu_seconds: not known from here on
+    if (r.has("train.cpu")) {
+      io::Reader cpu = r.section("train.cpu");
+      cpu_elapsed = cpu.get_f64();
+      cpu.expect_end();
+      if (!(cpu_elapsed >= 0) && !std::isnan(cpu_elapsed)) throw IoError(cpu.what + ": a negative CPU time (corrupt)");
+    }
     if (records_behaviour && replay_.episodes() > 0 && !replay_.has_behaviour())
       throw IoError(r.what() + ": its rollout has no pre-squash action samples (written by an older build; this run "
                     "cannot be resumed: cosil train --overwrite)");
@@ -985,6 +1009,7 @@ class Trainer {
     last_eval_iteration_ = v[6];
     sum_count_ = v[7];
     elapsed_ = elapsed;
+    cpu_elapsed_ = cpu_elapsed;
     sums_ = sums;
     rng_ = rng;
     eval_rng_ = eval_rng;
@@ -992,7 +1017,7 @@ class Trainer {
     result_.evaluations = std::move(evaluations);
     result_.final_eval = final_eval;
     result_.best_eval = best_eval;
-    fill_totals(elapsed_);
+    fill_totals(elapsed_, cpu_elapsed_);
     if (phase_ != Phase::finished) write_progress();  // the rows of the checkpoint, not those written after it
   }
 
@@ -1030,6 +1055,8 @@ class Trainer {
   bool iteration_open_ = false;  // its episode collected, its updates (pending_updates_) or evaluation still due
   long pending_updates_ = 0, iteration_ = 0;
   double elapsed_ = 0;           // wall seconds before this process (a resumed run's clock continues)
+  double cpu_elapsed_ = 0;       // CPU seconds before this process, likewise (NaN: not known)
+  double cpu_start_ = 0;         // cpu_now() at run()'s start, less cpu_elapsed_
   bool restored_ = false;
   std::string restore_note_;
   long env_steps_ = 0, episodes_ = 0, updates_ = 0, total_ = 0, last_eval_iteration_ = -1;
