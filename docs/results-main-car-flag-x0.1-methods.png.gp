@@ -3,7 +3,7 @@ set terminal pngcairo size 560,400 font "DejaVu Sans,10" noenhanced
 set output "results-main-car-flag-x0.1-methods.png"
 set grid
 set key noenhanced font ",8"
-set multiplot layout 1,1 title "Car-Flag at 10 % (16,080 steps, rho 1): seven methods, 4 seeds each"
+set multiplot layout 1,1 title "Car-Flag at 10 % (16,080 steps, rho 1): every method, 4 seeds each"
 set title "car-flag"
 set xlabel "environment steps"
 set ylabel "success rate"
@@ -24,6 +24,8 @@ plot "results-main-car-flag-x0.1-methods.png.dat" index 0 using 1:($2-$3):($2+$3
      '' index 5 using 1:2 with lines lw 2 lc rgb "#56B4E9" title "sac (4 seeds)", \
      "results-main-car-flag-x0.1-methods.png.dat" index 6 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#332288" fs transparent solid 0.18 noborder notitle, \
      '' index 6 using 1:2 with lines lw 2 lc rgb "#332288" title "sac, memory none (4 seeds)", \
+     "results-main-car-flag-x0.1-methods.png.dat" index 7 using 1:($2-$3):($2+$3) with filledcurves lc rgb "#999933" fs transparent solid 0.18 noborder notitle, \
+     '' index 7 using 1:2 with lines lw 2 lc rgb "#999933" title "td3 (4 seeds)", \
      0.42 with lines dt 2 lw 1.5 lc rgb "black" title "state expert", \
      0.115 with lines dt 3 lw 1.5 lc rgb "gray40" title "uniform random"
 unset multiplot
