@@ -407,9 +407,16 @@ std::string shell_line(const fs::path& program, const std::vector<std::string>& 
 
 namespace {
 
-/// "3,7,9-12" → the cell indices it names (sorted, each once); every index must be a cell of the sweep.
+/// "24-27,0-3" → the cell indices it names, in the order given (a cell named twice runs once, where it first
+/// appears): the order the sweep runs them in, so that a machine with a few hours picks which cells come first.
+/// Every index must be a cell of the sweep.
 std::vector<int> parse_cell_list(const std::string& text, std::size_t cells) {
-  std::set<int> chosen;
+  std::vector<int> chosen;
+  std::vector<bool> named(cells, false);
+  const auto take = [&](int i) {
+    if (!named[static_cast<std::size_t>(i)]) chosen.push_back(i);
+    named[static_cast<std::size_t>(i)] = true;
+  };
   std::size_t at = 0;
   const auto bad = [&](const std::string& why) { return Error("--cells '" + text + "': " + why); };
   const auto number = [&](const std::string& v) {
@@ -425,18 +432,18 @@ std::vector<int> parse_cell_list(const std::string& text, std::size_t cells) {
     const auto comma = std::min(text.find(',', at), text.size());
     const std::string part = text.substr(at, comma - at);
     const auto dash = part.find('-');
-    if (dash == std::string::npos) chosen.insert(number(part));
+    if (dash == std::string::npos) take(number(part));
     else {
       const int lo = number(part.substr(0, dash)), hi = number(part.substr(dash + 1));
       if (hi < lo) throw bad("the range " + part + " is empty");
-      for (int i = lo; i <= hi; ++i) chosen.insert(i);
+      for (int i = lo; i <= hi; ++i) take(i);
     }
     at = comma + 1;
   }
-  return {chosen.begin(), chosen.end()};
+  return chosen;
 }
 
-/// The indices as the shortest list of ranges ("0-2,5").
+/// The indices, in their order, as the shortest list of ranges ("0-2,5", "24-27,0-3").
 std::string cell_list_text(const std::vector<int>& cells) {
   std::string t;
   for (std::size_t i = 0; i < cells.size();) {
@@ -602,7 +609,8 @@ int sweep_command(int argc, char** argv, const SweepContext& context) {
           "finished cells are skipped, unfinished ones continue with --resume. A failed cell is reported with its log\n"
           "(DIR/logs/CELL_ID.log) and does not stop the others. --list prints the cells and their commands;\n"
           "--status counts finished, running, started, failed and waiting cells from the result files. --budget-scale\n"
-          "multiplies every cell's env_steps (a smaller machine). --cells 0-3,7 takes only those cells.\n"
+          "multiplies every cell's env_steps (a smaller machine). --cells 24-27,0-3 takes only those cells, in that\n"
+          "order (which to run first when the machine has a few hours).\n"
           "--slurm writes a job array over the unfinished cells (of --cells, if given) to DIR/slurm/STAMP/job.sbatch\n"
           "and submits it with sbatch: each array task runs its cells with this program (same resume rules, same\n"
           "files); cells are packed several per task when the array would exceed MaxArraySize (from scontrol, or\n"

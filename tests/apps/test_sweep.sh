@@ -103,6 +103,8 @@ ok "a failing cell is reported with its log, the others finish, --status counts 
 grep -q "^   1  cosil_seed-1 .*^   3  sac_seed-1" <<< "$("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --list --cells 1,3 | tr '\n' '^')" \
   || fail "--list --cells 1,3: $("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --list --cells 1,3)"
 [ "$("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --list --cells 0-2,1 | wc -l)" = 3 ] || fail "--cells 0-2,1 is not 3 cells"
+order=$("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --list --cells 3,0-1,3 | awk '{print $1}' | tr '\n' ' ')
+[ "$order" = "3 0 1 " ] || fail "--cells 3,0-1,3 lists cells '$order', not 3 0 1 (the order given, each once)"
 grep -q "(cells 2-3 of 4): 2 cells: 2 finished" <<< "$("$cosil" sweep "$dir/tiny.toml" --out "$dir/a" --status --cells 2-3)" || fail "--status --cells"
 "$cosil" sweep "$dir/tiny.toml" --out "$dir/d" --cells 2 --jobs 1 > "$dir/d.log" || fail "--cells 2: $(cat "$dir/d.log")"
 [ -e "$dir/d/sac_seed-0/summary.json" ] && [ ! -e "$dir/d/cosil_seed-0" ] || fail "--cells 2 ran other cells: $(ls "$dir/d")"
@@ -111,7 +113,7 @@ for bad in "4:cell 4 does not exist (the sweep has cells 0 to 3)" "2-1:the range
   if msg=$("$cosil" sweep "$dir/tiny.toml" --list --cells "${bad%%:*}" 2>&1); then fail "--cells ${bad%%:*} accepted"; fi
   grep -qF -- "${bad#*:}" <<< "$msg" || fail "--cells ${bad%%:*}: $msg"
 done
-ok "--cells 1,3 / 0-2 / 2 take those cells (a cell run alone gives the same files); bad lists refused naming the value"
+ok "--cells 1,3 / 0-2 / 2 take those cells, 3,0-1 in that order (a cell run alone gives the same files); bad lists refused naming the value"
 # --slurm --dry-run: the job array for a grid larger than MaxArraySize is packed (no cluster needed to write it)
 {
   printf 'name = "big"\n[budget]\nenv_steps = 1000\n[fixed]\ndomain = "car-flag"\n[grid]\n'
