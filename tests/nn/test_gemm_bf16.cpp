@@ -181,6 +181,33 @@ TEST_CASE("gemm with bf16 products is not the float product: within the operands
   CHECK(e_bf16 > 10 * e_fp32);  // the mode does round: the operands' error dominates the float sum's
 }
 
+TEST_CASE("gemm with bf16 products over several column blocks: the rounded product, and each column slice's bit for bit", "[nn][bf16]") {
+  if (!kernel_runs_here()) return;
+  const Bf16Scope on;
+  std::mt19937 gen(6);
+  // n: one column over a block, two blocks and a partial one ending in 4-, 2- and 1-column strips; with two row
+  // blocks (m 300) and several depth blocks (k 600)
+  static_assert(bf16::column_block == 384, "the shapes below straddle 384-column blocks");
+  for (bool ta : {false, true})
+    for (bool tb : {false, true})
+      for (const auto& [m, n, k] : {std::tuple{Index{300}, Index{385}, Index{600}}, std::tuple{Index{64}, Index{775}, Index{130}}}) {
+        INFO("op(A) " << (ta ? "Aᵀ" : "A") << ", op(B) " << (tb ? "Bᵀ" : "B") << ", m " << m << ", n " << n << ", k " << k);
+        const Matrix<float> A = ta ? random(k, m, gen) : random(m, k, gen), B = tb ? random(n, k, gen) : random(k, n, gen);
+        const Matrix<float> C0 = random(m, n, gen);
+        Matrix<float> C = C0;
+        gemm<float>(0.5f, A, ta, B, tb, 1.0f, C, 1);
+        REQUIRE(error_vs_rounded(C, A, ta, B, tb, 0.5, C0) < accumulation_bound(k));
+        // the same columns as products of at most one block each: every entry sums its pairs in the same order
+        for (Index j0 = 0; j0 < n; j0 += 96) {
+          const Index w = std::min<Index>(96, n - j0);
+          const Matrix<float> Bj = tb ? Matrix<float>(B.middleRows(j0, w)) : Matrix<float>(B.middleCols(j0, w));
+          Matrix<float> Cj = C0.middleCols(j0, w);
+          gemm<float>(0.5f, A, ta, Bj, tb, 1.0f, Cj, 1);
+          REQUIRE(Cj == C.middleCols(j0, w));
+        }
+      }
+}
+
 TEST_CASE("gemm with bf16 products on two threads (columns or rows of C split) gives the one-thread result", "[nn][bf16]") {
   if (!kernel_runs_here()) return;
   const Bf16Scope on;

@@ -17,10 +17,11 @@
 //
 // The kernel (one instruction set: AVX-512F + BW + BF16, compiled in a `#pragma GCC target` region like the other
 // wide kernels, cosil/nn/simd.hpp): the tile is that of the float kernel (gemm_tiles.hpp) — up to 4 vectors of 16
-// rows × 6 columns of float accumulators — over *pairs* of depth steps. op(A) is packed block by block (256 rows ×
-// 256 depth steps): for each pair (q, q+1), 16 rows' two values side by side in one 32-bit lane; op(B) is packed
-// once per depth block, strip by strip (6 columns), one 32-bit word (the pair) per column, broadcast to every lane.
-// A tile (64 rows × 128 pairs, 32 KB) stays in L1 while it runs over every strip. Rows are padded to a
+// rows × 6 columns of float accumulators — over *pairs* of depth steps. op(A) is packed one depth block (256 depth
+// steps, every row: m × 512 bytes) at a time: for each pair (q, q+1), 16 rows' two values side by side in one 32-bit
+// lane; op(B) is packed once per depth block and column block (384 columns), strip by strip (6 columns), one
+// 32-bit word (the pair) per column, broadcast to every lane. A tile (64 rows × 128 pairs, 32 KB) stays in L1 while
+// it runs over every strip of the column block (192 KB, in L2). Rows are padded to a
 // whole vector and the depth to an even count with zeros, so any m, n, k runs here (no Eigen remainder), and
 // the padded rows are never stored. Every entry of C sums its pairs in one fixed order whatever the split of C into
 // rows (at multiples of 16) or columns, so the threads of gemm() change no bit, as in float.
@@ -78,6 +79,10 @@ inline float round_to_bf16(float x) {
 /// (256 rows × 128 pairs × 4 bytes = 128 KB, in L2).
 inline constexpr Index depth_block = 256;
 inline constexpr Index row_block = 256;
+/// Columns of op(B) per column block: 64 strips of 6 (their packed pairs take 192 KB, in L2 beside a row block of
+/// op(A)). Measured on Zen 5 (cosil-bench gemm --kernel bf16, one thread): a 128 × 5120 × 130 product ran at
+/// 349 GFLOP/s with all 5,120 columns' strips packed at once (1.3 MB, read back from L3) and 394 at 256 columns.
+inline constexpr Index column_block = 384;
 
 /// n rounded up to a whole number of 16-row vectors.
 inline Index padded_rows(Index n) { return (n + 15) / 16 * 16; }
@@ -228,15 +233,16 @@ void tile_of_height(Index h, const std::uint32_t* at, const std::uint32_t* bp, S
   else tile<1, NP>(at, bp, s, tp, alpha, add, rows, c, ldc);
 }
 
-/// A strip's width as a type (for_each_strip's third argument).
+/// A strip's width as a type (the third argument for_each_strip passes to f).
 template <int W>
 using Width = std::integral_constant<int, W>;
 
-/// The strips over n columns in order — 6 columns while they fit, then 4, 2, 1 — as f(s, j, W): strip s starts at
-/// column j and is W::value wide (a compile-time width, for the templates above).
+/// The strips over columns [j0, j1) of n in order — 6 columns while they fit in n, then 4, 2, 1 — as f(s, j, W):
+/// the block's strip s starts at column j and is W::value wide (a compile-time width, for the templates above).
+/// j0 is a multiple of 6 (a column block's start), so a block's strips are those of the whole n.
 template <class F>
-void for_each_strip(Index n, F&& f) {
-  for (Index j = 0, s = 0; j < n; ++s) {
+void for_each_strip(Index j0, Index j1, Index n, F&& f) {
+  for (Index j = j0, s = 0; j < j1; ++s) {
     const Index left = n - j;
     if (left >= columns) f(s, j, Width<columns>{}), j += columns;
     else if (left >= 4) f(s, j, Width<4>{}), j += 4;
@@ -256,38 +262,41 @@ inline void pack(const float* a, Index lda, bool ta, Index m, Index k, std::uint
 
 inline void multiply(bool accumulate, bool ta, bool tb, Index m, Index n, Index k, float alpha, const float* a, Index lda,
                      const std::uint32_t* prepacked, const float* b, Index ldb, float* c, Index ldc) {
-  // grow-only: one row block × depth block of op(A), and every strip of op(B) of one depth block (strip s at
-  // s·strip_words), packed once per depth block and read by every tile
+  // grow-only: op(A)'s whole depth block (every row block, in pack's layout; unless prepacked), and the strips of
+  // one column block of op(B) (strip s of the block at s·strip_words)
   static thread_local std::vector<std::uint32_t, CacheAligned<std::uint32_t>> block, strips;
   constexpr Index strip_words = strip_pairs * columns;
-  const auto strip_count = static_cast<std::size_t>(n / columns + 3);
-  if (strips.size() < strip_count * strip_words) strips.resize(strip_count * strip_words);
-  if (prepacked == nullptr && block.size() < static_cast<std::size_t>(row_block * (depth_block / 2)))
-    block.resize(static_cast<std::size_t>(row_block * (depth_block / 2)));
   const Index mp_all = padded_rows(m);
+  const Index nc = std::min(n, column_block);
+  const auto strip_count = static_cast<std::size_t>(nc / columns + 3);
+  if (strips.size() < strip_count * strip_words) strips.resize(strip_count * strip_words);
+  if (prepacked == nullptr && block.size() < static_cast<std::size_t>(mp_all * (depth_block / 2)))
+    block.resize(static_cast<std::size_t>(mp_all * (depth_block / 2)));
   for (Index q0 = 0; q0 < k; q0 += depth_block) {
     const Index kc = std::min(depth_block, k - q0), tp = (kc + 1) / 2;
     const bool add = accumulate || q0 > 0;
-    for_each_strip(n, [&]<class W>(Index s, Index j, W) {
-      pack_strip<W::value>(tb ? b + j : b + j * ldb, ldb, tb, q0, kc, strips.data() + s * strip_words);
-    });
-    for (Index i0 = 0; i0 < m; i0 += row_block) {
-      const Index mc = std::min(row_block, m - i0), mp = padded_rows(mc);
-      const std::uint32_t* ablock;
-      if (prepacked != nullptr) {
-        ablock = prepacked + (q0 / 2) * mp_all + i0 * tp;
-      } else {
-        pack_block(a, lda, ta, i0, q0, mc, kc, block.data());
-        ablock = block.data();
-      }
-      // tile by tile (a tile's 64 rows × 128 pairs, 32 KB, stay in L1), each over every strip (from L2 or L3)
-      for (Index i = 0, h = 0; i < mp; i += h) {
-        h = tile_rows(mp, i);
-        const std::uint32_t* at = ablock + i * tp;
-        for_each_strip(n, [&]<class W>(Index s, Index j, W) {
-          tile_of_height<W::value>(h, at, strips.data() + s * strip_words, strip_strides(tb, W::value), tp, alpha, add, mc - i,
-                                   c + j * ldc + i0 + i, ldc);
-        });
+    const std::uint32_t* ablocks = prepacked != nullptr ? prepacked + (q0 / 2) * mp_all : block.data();
+    if (prepacked == nullptr)
+      for (Index i0 = 0; i0 < m; i0 += row_block) pack_block(a, lda, ta, i0, q0, std::min(row_block, m - i0), kc, block.data() + i0 * tp);
+    // column block by column block (its strips, nc·512 bytes at most, stay in L2 while every tile of op(A) runs
+    // over them); the order of the pairs summed into each entry of C is the same whatever the blocks
+    for (Index j0 = 0; j0 < n; j0 += column_block) {
+      const Index j1 = std::min(n, j0 + column_block);
+      for_each_strip(j0, j1, n, [&]<class W>(Index s, Index j, W) {
+        pack_strip<W::value>(tb ? b + j : b + j * ldb, ldb, tb, q0, kc, strips.data() + s * strip_words);
+      });
+      for (Index i0 = 0; i0 < m; i0 += row_block) {
+        const Index mc = std::min(row_block, m - i0), mp = padded_rows(mc);
+        const std::uint32_t* ablock = ablocks + i0 * tp;
+        // tile by tile (a tile's 64 rows × 128 pairs, 32 KB, stay in L1), each over every strip of the block
+        for (Index i = 0, h = 0; i < mp; i += h) {
+          h = tile_rows(mp, i);
+          const std::uint32_t* at = ablock + i * tp;
+          for_each_strip(j0, j1, n, [&]<class W>(Index s, Index j, W) {
+            tile_of_height<W::value>(h, at, strips.data() + s * strip_words, strip_strides(tb, W::value), tp, alpha, add, mc - i,
+                                     c + j * ldc + i0 + i, ldc);
+          });
+        }
       }
     }
   }
